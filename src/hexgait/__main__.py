@@ -1,0 +1,3 @@
+from hexgait.cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,36 @@
+"""The `hexgait` command line: a thin shell over the Python API."""
+
+from __future__ import annotations
+
+import sys
+
+from hexgait import __version__
+from hexgait.cli import gait, kinematics, robot
+from hexgait.cli.arguments import Parser, protect_number_lists
+from hexgait.errors import HexgaitError
+
+_COMMANDS = (robot, kinematics, gait)
+
+
+def build_parser() -> Parser:
+    parser = Parser(prog="hexgait", description="Design, simulate, measure and run hexapod gaits.")
+    parser.add_argument("--version", action="version", version=f"hexgait {__version__}")
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=Parser)
+    for module in _COMMANDS:
+        module.register(commands)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run one command; user errors print `error: …` on stderr and return 2."""
+    args = build_parser().parse_args(protect_number_lists(sys.argv[1:] if argv is None else argv))
+    try:
+        args.handler(args)
+    except HexgaitError as exc:
+        sys.stderr.write(f"error: {exc}\n")
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

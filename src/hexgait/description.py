@@ -1,0 +1,346 @@
+"""The robot description: the single source of truth for geometry, masses, limits and servos.
+
+A description is a TOML file (see ``robots/eye_on_juliet.toml``) validated on load. Lengths are in metres, masses
+in kilograms; angles are written in degrees in the file, under keys that say so (``yaw_deg``,
+``joint_limits_deg``), and converted to radians here. Everything downstream — kinematics, the physics model, the
+hardware driver — is derived from the :class:`RobotDescription` this module returns.
+
+Frames: the body frame has its origin at the centre of the body's underside, x forward, y left, z up; the
+*body height* of a gait is the height of this origin above the ground. Each leg frame has its origin on the coxa
+axis at the leg's mount, x along the leg at q1 = 0 (the mount's yaw), z up.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from hexgait.errors import HexgaitError, RobotDescriptionError
+
+LEG_NAMES: tuple[str, ...] = ("LF", "LM", "LR", "RF", "RM", "RR")
+"""The six legs, left/right × front/middle/rear, in the order every per-leg array uses."""
+
+JOINT_NAMES: tuple[str, ...] = ("coxa", "femur", "tibia", "tarsus")
+"""The four joints of a leg, from the body to the foot; joint k drives the link of the same name."""
+
+_ROBOTS_DIR = Path(__file__).parent / "robots"
+
+
+class _Section(BaseModel):
+    """A table of the file: unknown keys are refused with the list of known ones."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _refuse_unknown_keys(cls, data: Any) -> Any:
+        if isinstance(data, dict):
+            unknown = sorted(set(data) - set(cls.model_fields))
+            if unknown:
+                known = ", ".join(cls.model_fields)
+                raise ValueError(f"unknown key {unknown[0]!r}; known keys: {known}")
+        return data
+
+
+LengthM = Annotated[float, Field(gt=0.0, le=10.0)]
+MassKg = Annotated[float, Field(gt=0.0, le=1000.0)]
+
+
+class BodySection(_Section):
+    """The body, modelled as a box whose underside centre is the body frame origin."""
+
+    mass: MassKg
+    length: LengthM
+    width: LengthM
+    height: LengthM
+
+
+AngleRangeDeg = tuple[float, float]
+
+
+class JointLimitsSection(_Section):
+    """Joint limits in degrees, as ``[low, high]`` pairs, in the project's joint convention."""
+
+    coxa: AngleRangeDeg
+    femur: AngleRangeDeg
+    tibia: AngleRangeDeg
+    tarsus: AngleRangeDeg
+
+    @model_validator(mode="after")
+    def _ordered_and_bounded(self) -> JointLimitsSection:
+        for joint in JOINT_NAMES:
+            low, high = getattr(self, joint)
+            if not -180.0 <= low < high <= 180.0:
+                raise ValueError(f"{joint} = [{low}, {high}]: need -180 <= low < high <= 180 (degrees)")
+        return self
+
+
+class LinkMassSection(_Section):
+    """Mass of each link's structure (brackets, tubes, foot), servos excluded, in kg."""
+
+    coxa: MassKg
+    femur: MassKg
+    tibia: MassKg
+    tarsus: MassKg
+
+
+class LegTemplateSection(_Section):
+    """What every leg has unless its own entry overrides it."""
+
+    coxa: LengthM
+    femur: LengthM
+    tibia: LengthM
+    tarsus: LengthM
+    link_mass: LinkMassSection
+    joint_limits_deg: JointLimitsSection
+
+
+class MountSection(_Section):
+    """Where a leg's coxa axis meets the body, in the body frame, and the leg's yaw at q1 = 0."""
+
+    x: float = Field(ge=-10.0, le=10.0)
+    y: float = Field(ge=-10.0, le=10.0)
+    z: float = Field(ge=-10.0, le=10.0)
+    yaw_deg: float = Field(ge=-180.0, le=180.0)
+
+
+class LegSection(_Section):
+    """One leg: its name and mount, and optionally its own lengths, masses or limits."""
+
+    name: Literal["LF", "LM", "LR", "RF", "RM", "RR"]
+    mount: MountSection
+    coxa: LengthM | None = None
+    femur: LengthM | None = None
+    tibia: LengthM | None = None
+    tarsus: LengthM | None = None
+    link_mass: LinkMassSection | None = None
+    joint_limits_deg: JointLimitsSection | None = None
+
+
+class ServoSection(_Section):
+    """The servo model every joint uses, with its limits and position-controller gains."""
+
+    model: str
+    mass: MassKg
+    size: tuple[float, float, float]
+    torque_limit: float = Field(gt=0.0)
+    speed_limit_rpm: float = Field(gt=0.0)
+    kp: float = Field(ge=0.0)
+    ki: float = Field(ge=0.0)
+    kd: float = Field(ge=0.0)
+    gear_ratio: float = Field(gt=0.0)
+    voltage: float = Field(gt=0.0)
+    stall_torque: float = Field(gt=0.0)
+    stall_current: float = Field(gt=0.0)
+    no_load_speed_rpm: float = Field(gt=0.0)
+
+    @model_validator(mode="after")
+    def _positive_size(self) -> ServoSection:
+        if min(self.size) <= 0.0:
+            raise ValueError(f"size = {list(self.size)}: every dimension must be > 0 (metres)")
+        return self
+
+
+class RobotFile(_Section):
+    """The whole description file."""
+
+    name: str
+    provenance: str = ""
+    body: BodySection
+    servo: ServoSection
+    leg: LegTemplateSection
+    legs: list[LegSection]
+
+    @model_validator(mode="after")
+    def _six_named_legs(self) -> RobotFile:
+        names = [leg.name for leg in self.legs]
+        missing = [n for n in LEG_NAMES if n not in names]
+        repeated = sorted({n for n in names if names.count(n) > 1})
+        if missing or repeated:
+            raise ValueError(
+                f"legs = {names}: need each of {', '.join(LEG_NAMES)} exactly once"
+                + (f"; missing {', '.join(missing)}" if missing else "")
+                + (f"; repeated {', '.join(repeated)}" if repeated else "")
+            )
+        return self
+
+
+@dataclass(frozen=True)
+class Mount:
+    """A leg mount in the body frame: position (m) and yaw of the leg at q1 = 0 (rad)."""
+
+    x: float
+    y: float
+    z: float
+    yaw: float
+
+
+@dataclass(frozen=True)
+class Leg:
+    """One resolved leg. Lengths in m, masses in kg, ``joint_limits`` shape (4, 2) in rad."""
+
+    name: str
+    mount: Mount
+    coxa: float
+    femur: float
+    tibia: float
+    tarsus: float
+    link_mass: tuple[float, float, float, float]
+    joint_limits: tuple[tuple[float, float], ...]
+
+    @property
+    def lengths(self) -> tuple[float, float, float, float]:
+        """Link lengths (coxa, femur, tibia, tarsus) in m."""
+        return (self.coxa, self.femur, self.tibia, self.tarsus)
+
+
+@dataclass(frozen=True)
+class Body:
+    """The body box: mass (kg) and size (m); its frame origin is the centre of its underside."""
+
+    mass: float
+    length: float
+    width: float
+    height: float
+
+
+@dataclass(frozen=True)
+class Servo:
+    """The joint servo: limits in SI units (N·m, rad/s) and the gains of its position controller."""
+
+    model: str
+    mass: float
+    size: tuple[float, float, float]
+    torque_limit: float
+    speed_limit: float
+    kp: float
+    ki: float
+    kd: float
+    gear_ratio: float
+    voltage: float
+    stall_torque: float
+    stall_current: float
+    no_load_speed: float
+
+
+@dataclass(frozen=True)
+class RobotDescription:
+    """A validated robot: body, servo and the six legs in :data:`LEG_NAMES` order."""
+
+    name: str
+    provenance: str
+    body: Body
+    servo: Servo
+    legs: tuple[Leg, ...]
+    source: Path | None = None
+
+    @property
+    def mass(self) -> float:
+        """Total mass in kg: body, links and the four servos of every leg."""
+        legs = sum(sum(leg.link_mass) + len(JOINT_NAMES) * self.servo.mass for leg in self.legs)
+        return self.body.mass + legs
+
+    def leg_index(self, name: str) -> int:
+        """Index of a leg in :data:`LEG_NAMES` order; an unknown name raises with the valid ones."""
+        if name not in LEG_NAMES:
+            raise HexgaitError(f"leg {name!r} does not exist; available legs: {', '.join(LEG_NAMES)}")
+        return LEG_NAMES.index(name)
+
+    def joint_limits(self) -> np.ndarray:
+        """Joint limits of all legs, shape (6, 4, 2), in rad."""
+        return np.array([leg.joint_limits for leg in self.legs], dtype=float)
+
+
+def default_robot_path() -> Path:
+    """The description shipped with hexgait: an approximation of the paper's robot."""
+    return _ROBOTS_DIR / "eye_on_juliet.toml"
+
+
+def load_robot(path: str | Path | None = None) -> RobotDescription:
+    """Read and validate a robot description; ``None`` loads :func:`default_robot_path`."""
+    path = Path(path) if path is not None else default_robot_path()
+    try:
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise RobotDescriptionError(f"robot file {str(path)!r} does not exist") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise RobotDescriptionError(f"robot file {str(path)!r} cannot be read: {exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise RobotDescriptionError(f"{path}: not valid TOML: {exc}") from None
+    try:
+        parsed = RobotFile.model_validate(raw)
+    except ValidationError as exc:
+        raise RobotDescriptionError(f"{path}: {_first_problem(exc)}") from None
+    return _resolve(parsed, path)
+
+
+def _first_problem(exc: ValidationError) -> str:
+    """The first validation problem as `key.path = value: what is allowed`."""
+    problem = exc.errors(include_url=False)[0]
+    where = "".join(f"[{part}]" if isinstance(part, int) else f".{part}" for part in problem["loc"])
+    where = where.lstrip(".")
+    message = problem["msg"].removeprefix("Value error, ")
+    if problem["type"] == "missing":
+        return f"{where}: required key is missing"
+    if problem["type"] == "value_error" or not where:
+        return f"{where}: {message}" if where else message
+    return f"{where} = {problem['input']!r}: {message}"
+
+
+def _resolve(parsed: RobotFile, source: Path) -> RobotDescription:
+    by_name = {leg.name: leg for leg in parsed.legs}
+    template = parsed.leg
+    legs = []
+    for name in LEG_NAMES:
+        entry = by_name[name]
+        limits = entry.joint_limits_deg or template.joint_limits_deg
+        masses = entry.link_mass or template.link_mass
+        legs.append(
+            Leg(
+                name=name,
+                mount=Mount(
+                    x=entry.mount.x,
+                    y=entry.mount.y,
+                    z=entry.mount.z,
+                    yaw=math.radians(entry.mount.yaw_deg),
+                ),
+                coxa=entry.coxa or template.coxa,
+                femur=entry.femur or template.femur,
+                tibia=entry.tibia or template.tibia,
+                tarsus=entry.tarsus or template.tarsus,
+                link_mass=tuple(getattr(masses, j) for j in JOINT_NAMES),
+                joint_limits=tuple(
+                    (math.radians(getattr(limits, j)[0]), math.radians(getattr(limits, j)[1])) for j in JOINT_NAMES
+                ),
+            )
+        )
+    servo = parsed.servo
+    rpm = 2.0 * math.pi / 60.0
+    return RobotDescription(
+        name=parsed.name,
+        provenance=parsed.provenance,
+        body=Body(**parsed.body.model_dump()),
+        servo=Servo(
+            model=servo.model,
+            mass=servo.mass,
+            size=servo.size,
+            torque_limit=servo.torque_limit,
+            speed_limit=servo.speed_limit_rpm * rpm,
+            kp=servo.kp,
+            ki=servo.ki,
+            kd=servo.kd,
+            gear_ratio=servo.gear_ratio,
+            voltage=servo.voltage,
+            stall_torque=servo.stall_torque,
+            stall_current=servo.stall_current,
+            no_load_speed=servo.no_load_speed_rpm * rpm,
+        ),
+        legs=tuple(legs),
+        source=source,
+    )

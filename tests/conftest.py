@@ -1,0 +1,14 @@
+import pytest
+
+import hexgait
+from hexgait.kinematics import LegGeometry
+
+
+@pytest.fixture(scope="session")
+def robot() -> hexgait.RobotDescription:
+    return hexgait.load_robot()
+
+
+@pytest.fixture(scope="session")
+def geometry(robot) -> LegGeometry:
+    return LegGeometry.from_robot(robot)

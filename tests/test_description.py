@@ -1,0 +1,74 @@
+import math
+
+import pytest
+
+import hexgait
+from hexgait.description import LEG_NAMES, default_robot_path
+from hexgait.errors import RobotDescriptionError
+from hexgait.gait import GaitGenerator, GaitParameters
+
+
+def _write(tmp_path, text):
+    path = tmp_path / "robot.toml"
+    path.write_text(text)
+    return path
+
+
+def test_default_robot_has_six_named_legs_and_consistent_mass(robot):
+    assert tuple(leg.name for leg in robot.legs) == LEG_NAMES
+    servos = 24 * robot.servo.mass
+    links = sum(sum(leg.link_mass) for leg in robot.legs)
+    assert robot.mass == pytest.approx(robot.body.mass + servos + links)
+    assert robot.servo.speed_limit == pytest.approx(45 * 2 * math.pi / 60)
+    assert robot.servo.torque_limit == 5.0
+
+
+def test_unknown_key_is_refused_naming_the_known_keys(tmp_path):
+    text = default_robot_path().read_text().replace("mass = 1.5", "mass = 1.5\ncolour = 'red'")
+    with pytest.raises(RobotDescriptionError, match=r"body: unknown key 'colour'; known keys: mass, length"):
+        hexgait.load_robot(_write(tmp_path, text))
+
+
+def test_bad_value_names_the_key_the_value_and_the_bound(tmp_path):
+    text = default_robot_path().read_text().replace("femur = 0.12 ", "femur = -0.12 ")
+    with pytest.raises(RobotDescriptionError, match=r"leg\.femur = -0\.12: Input should be greater than 0"):
+        hexgait.load_robot(_write(tmp_path, text))
+
+
+def test_inverted_joint_limits_are_refused(tmp_path):
+    text = default_robot_path().read_text().replace("tibia = [-160.0, 160.0]", "tibia = [160.0, -160.0]")
+    with pytest.raises(RobotDescriptionError, match=r"tibia = \[160.0, -160.0\]: need -180 <= low < high"):
+        hexgait.load_robot(_write(tmp_path, text))
+
+
+def test_missing_and_repeated_legs_are_named(tmp_path):
+    text = default_robot_path().read_text().replace('name = "RR"', 'name = "LF"')
+    with pytest.raises(RobotDescriptionError, match=r"missing RR; repeated LF"):
+        hexgait.load_robot(_write(tmp_path, text))
+
+
+def test_missing_key_and_broken_toml_and_absent_file(tmp_path):
+    text = default_robot_path().read_text().replace("kp = 0.2", "")
+    with pytest.raises(RobotDescriptionError, match=r"servo\.kp: required key is missing"):
+        hexgait.load_robot(_write(tmp_path, text))
+    with pytest.raises(RobotDescriptionError, match="not valid TOML"):
+        hexgait.load_robot(_write(tmp_path, "name = "))
+    with pytest.raises(RobotDescriptionError, match="does not exist"):
+        hexgait.load_robot(tmp_path / "absent.toml")
+
+
+def test_a_leg_may_override_the_template(tmp_path):
+    text = default_robot_path().read_text().replace('name = "RR"\nmount', 'name = "RR"\ntibia = 0.2\nmount')
+    robot = hexgait.load_robot(_write(tmp_path, text))
+    assert robot.legs[LEG_NAMES.index("RR")].tibia == 0.2
+    assert robot.legs[LEG_NAMES.index("RM")].tibia == 0.14
+
+
+@pytest.mark.parametrize("body_height", [0.025, 0.0625, 0.1, 0.15, 0.2])
+@pytest.mark.parametrize("foot_radius", [0.30, 0.325, 0.35])
+@pytest.mark.parametrize("step_height", [0.025, 0.1])
+def test_default_robot_reaches_the_papers_whole_study_range(robot, body_height, foot_radius, step_height):
+    """Sec. 4.2-4.4: wave gait at 10 mm/s over body heights 25-200 mm, radii 300-350 mm, steps to 100 mm."""
+    parameters = GaitParameters(body_height=body_height, foot_radius=foot_radius, step_height=step_height)
+    trajectory = GaitGenerator(robot, parameters).run(cycles=2)
+    assert trajectory.stability_margin.min() > 0.0
