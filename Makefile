@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 OUT ?= out
 
-.PHONY: demo test lint bench clean
+.PHONY: demo video test lint bench clean
 
 $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -12,8 +12,14 @@ $(BIN)/.installed: pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	touch $@
 
+# The main job: the paper's walk (wave gait, 10 mm/s, one 6 s cycle) in MuJoCo, its metrics, and its figures.
 demo: $(BIN)/.installed
+	$(BIN)/hexgait walk --plot $(OUT)/walk.png
 	$(BIN)/hexgait gait --cycles 2 --plot $(OUT)/gait.png
+
+# The same walk as a video (needs an off-screen GL: apt-get install libegl1 libgl1-mesa-dri).
+video: $(BIN)/.installed
+	$(BIN)/hexgait walk --video $(OUT)/walk.mp4
 
 test: $(BIN)/.installed
 	$(BIN)/python -m pytest
@@ -24,6 +30,7 @@ lint: $(BIN)/.installed
 
 bench: $(BIN)/.installed
 	$(BIN)/python benchmarks/ik_throughput.py
+	$(BIN)/python benchmarks/physics_step_cost.py
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache .ruff_cache .hypothesis

@@ -97,6 +97,8 @@ class LegTemplateSection(_Section):
     femur: LengthM
     tibia: LengthM
     tarsus: LengthM
+    foot_radius: LengthM
+    link_radius: LengthM
     link_mass: LinkMassSection
     joint_limits_deg: JointLimitsSection
 
@@ -139,6 +141,9 @@ class ServoSection(_Section):
     stall_torque: float = Field(gt=0.0)
     stall_current: float = Field(gt=0.0)
     no_load_speed_rpm: float = Field(gt=0.0)
+    rotor_inertia: float = Field(gt=0.0)
+    friction: float = Field(ge=0.0)
+    firmware_p_gain: float = Field(gt=0.0)
 
     @model_validator(mode="after")
     def _positive_size(self) -> ServoSection:
@@ -191,6 +196,8 @@ class Leg:
     femur: float
     tibia: float
     tarsus: float
+    foot_radius: float
+    link_radius: float
     link_mass: tuple[float, float, float, float]
     joint_limits: tuple[tuple[float, float], ...]
 
@@ -227,6 +234,29 @@ class Servo:
     stall_torque: float
     stall_current: float
     no_load_speed: float
+    rotor_inertia: float
+    friction: float
+    firmware_p_gain: float
+
+    @property
+    def torque_constant(self) -> float:
+        """Kt at the output shaft, N·m/A: stall torque over stall current."""
+        return self.stall_torque / self.stall_current
+
+    @property
+    def back_emf_constant(self) -> float:
+        """Ke at the output shaft, V·s/rad: supply voltage over no-load speed."""
+        return self.voltage / self.no_load_speed
+
+    @property
+    def resistance(self) -> float:
+        """Winding resistance, Ω: supply voltage over stall current."""
+        return self.voltage / self.stall_current
+
+    @property
+    def armature(self) -> float:
+        """Rotor inertia reflected to the output shaft, kg·m²: J_rotor N²."""
+        return self.rotor_inertia * self.gear_ratio**2
 
 
 @dataclass(frozen=True)
@@ -314,6 +344,8 @@ def _resolve(parsed: RobotFile, source: Path) -> RobotDescription:
                 femur=entry.femur or template.femur,
                 tibia=entry.tibia or template.tibia,
                 tarsus=entry.tarsus or template.tarsus,
+                foot_radius=template.foot_radius,
+                link_radius=template.link_radius,
                 link_mass=tuple(getattr(masses, j) for j in JOINT_NAMES),
                 joint_limits=tuple(
                     (math.radians(getattr(limits, j)[0]), math.radians(getattr(limits, j)[1])) for j in JOINT_NAMES
@@ -340,6 +372,9 @@ def _resolve(parsed: RobotFile, source: Path) -> RobotDescription:
             stall_torque=servo.stall_torque,
             stall_current=servo.stall_current,
             no_load_speed=servo.no_load_speed_rpm * rpm,
+            rotor_inertia=servo.rotor_inertia,
+            friction=servo.friction,
+            firmware_p_gain=servo.firmware_p_gain,
         ),
         legs=tuple(legs),
         source=source,

@@ -5,11 +5,11 @@ from __future__ import annotations
 import sys
 
 from hexgait import __version__
-from hexgait.cli import gait, kinematics, robot
+from hexgait.cli import gait, kinematics, robot, walk
 from hexgait.cli.arguments import Parser, protect_number_lists
 from hexgait.errors import HexgaitError
 
-_COMMANDS = (robot, kinematics, gait)
+_COMMANDS = (robot, kinematics, gait, walk)
 
 
 def build_parser() -> Parser:

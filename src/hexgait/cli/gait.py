@@ -53,7 +53,7 @@ def add_gait_options(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--step-height", metavar="S", help=f"transfer apex height, m (default {d.step_height})")
     group.add_argument("--rate", metavar="F", help=f"control rate f, Hz (default {d.rate})")
     group.add_argument("--solution", type=int, choices=(1, 2), default=d.solution, help="IK branch (default 1)")
-    group.add_argument("--cycles", metavar="N", default="1", help="whole gait cycles (default 1)")
+    group.add_argument("--cycles", metavar="N", help="whole gait cycles (default 1)")
 
 
 def gait_parameters(args: argparse.Namespace) -> GaitParameters:
@@ -81,7 +81,9 @@ def gait_parameters(args: argparse.Namespace) -> GaitParameters:
 
 
 def cycles(args: argparse.Namespace) -> int:
-    """The --cycles option as a whole number >= 1."""
+    """The --cycles option as a whole number >= 1 (1 when not given)."""
+    if args.cycles is None:
+        return 1
     value = number(args.cycles, "cycles")
     if value != int(value) or value < 1:
         raise HexgaitError(f"cycles {args.cycles!r}: must be a whole number >= 1")

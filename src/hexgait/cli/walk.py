@@ -1,0 +1,213 @@
+"""`hexgait walk` and `hexgait model`: the physics walk, and the model it runs on."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+from hexgait.cli.arguments import add_json_option, add_robot_option, number
+from hexgait.cli.gait import add_gait_options, cycles, gait_parameters
+from hexgait.cli.output import emit_json
+from hexgait.description import load_robot
+from hexgait.errors import HexgaitError
+from hexgait.model import build_scene
+from hexgait.servo import SERVO_MODELS
+from hexgait.simulation import DEFAULT_SETTLE_TIME, DEFAULT_TIMESTEPS, WalkResult, WalkSettings, simulate_walk
+from hexgait.terrain import DEFAULT_GRID_SPACING, parse_terrain
+
+
+def register(commands: argparse._SubParsersAction) -> None:
+    walk = commands.add_parser("walk", help="simulate the gait in MuJoCo and measure it")
+    add_gait_options(walk)
+    add_physics_options(walk)
+    walk.add_argument("--duration", metavar="S", help="measured time in seconds instead of --cycles")
+    walk.add_argument("--record", metavar="FILE.npz", help="save the time series (see docs/physics.md)")
+    walk.add_argument("--video", metavar="FILE.mp4", help="render the walk off-screen, camera following the robot")
+    walk.add_argument("--plot", metavar="PNG", help="plot power, torques and the body path")
+    walk.add_argument("--view", action="store_true", help="replay the walk in MuJoCo's viewer (needs a display)")
+    add_robot_option(walk)
+    add_json_option(walk)
+    walk.set_defaults(handler=run_walk)
+
+    model = commands.add_parser("model", help="build the MuJoCo model of the robot on a terrain")
+    add_physics_options(model)
+    model.add_argument("--export", metavar="FILE.xml", required=True, help="write the scene as MJCF")
+    add_robot_option(model)
+    model.set_defaults(handler=run_model)
+
+
+def add_physics_options(parser: argparse.ArgumentParser) -> None:
+    """Options of every command that builds the physics; read back by :func:`walk_settings`."""
+    group = parser.add_argument_group("physics (SI units)")
+    group.add_argument(
+        "--terrain",
+        default="flat",
+        help="flat | slope:DEG | rough:MAX_HEIGHT_M[:SEED] | heightmap:FILE.csv|FILE.png[:MAX_M] (default flat)",
+    )
+    group.add_argument("--grid-spacing", metavar="M", help=f"heightfield grid spacing (default {DEFAULT_GRID_SPACING})")
+    group.add_argument("--heading-deg", metavar="DEG", help="start heading; on a slope 0 walks uphill (default 0)")
+    group.add_argument("--friction", metavar="MU", help="ground friction coefficient (default 1, the paper's)")
+    group.add_argument("--servo", default="coppeliasim", choices=SERVO_MODELS, help="servo model (default coppeliasim)")
+    defaults = ", ".join(f"{dt:g} with {name}" for name, dt in DEFAULT_TIMESTEPS.items())
+    group.add_argument("--timestep", metavar="S", help=f"physics step (default {defaults})")
+    group.add_argument("--settle-time", metavar="S", help=f"standing before the gait (default {DEFAULT_SETTLE_TIME})")
+
+
+def walk_settings(args: argparse.Namespace, with_gait: bool = True) -> WalkSettings:
+    """WalkSettings from the options of :func:`add_gait_options` and :func:`add_physics_options`."""
+    spacing = DEFAULT_GRID_SPACING if args.grid_spacing is None else number(args.grid_spacing, "grid spacing")
+    values: dict[str, Any] = {
+        "terrain": parse_terrain(args.terrain, spacing),
+        "servo_model": args.servo,
+        "heading": math.radians(number(args.heading_deg, "heading")) if args.heading_deg else 0.0,
+    }
+    for option, key in (("friction", "friction"), ("timestep", "timestep"), ("settle_time", "settle_time")):
+        text = getattr(args, option, None)
+        if text is not None:
+            values[key] = number(text, option.replace("_", " "))
+    if values.get("settle_time", 0.0) < 0.0:
+        raise HexgaitError(f"settle time {values['settle_time']} s: must be >= 0")
+    if with_gait:
+        values["gait"] = gait_parameters(args)
+        if getattr(args, "duration", None) is not None:
+            if args.cycles is not None:
+                raise HexgaitError("give --cycles or --duration, not both")
+            duration = number(args.duration, "duration")
+            if duration <= 0:
+                raise HexgaitError(f"duration {duration} s: must be > 0")
+            values["duration"] = duration
+        else:
+            values["cycles"] = cycles(args)
+    return WalkSettings(**values)
+
+
+def settings_summary(settings: WalkSettings) -> dict[str, Any]:
+    """The settings of a walk as plain data (for records and result rows)."""
+    gait = settings.gait
+    return {
+        "gait": gait.pattern.name,
+        "duty_factor": gait.pattern.duty_factor,
+        "cycle_time_s": gait.cycle_time,
+        "velocity_mps": list(gait.velocity),
+        "yaw_rate_radps": gait.yaw_rate,
+        "body_height_m": gait.body_height,
+        "foot_radius_m": gait.foot_radius,
+        "step_height_m": gait.step_height,
+        "rate_hz": gait.rate,
+        "terrain": settings.terrain.spec,
+        "servo": settings.servo_model,
+        "friction": settings.friction,
+        "timestep_s": settings.physics_timestep,
+        "cycles": settings.cycles if settings.duration is None else None,
+        "duration_s": settings.duration,
+        "heading_rad": settings.heading,
+    }
+
+
+def run_walk(args: argparse.Namespace) -> None:
+    robot = load_robot(args.robot)
+    settings = walk_settings(args)
+    result = simulate_walk(robot, settings, progress=_progress("simulating"))
+    if args.record:
+        from hexgait.record import save_recording
+
+        save_recording(result, Path(args.record), settings_summary(settings))
+    if args.plot:
+        from hexgait.plots.walk import plot_walk
+
+        plot_walk(result, Path(args.plot))
+    if args.video:
+        from hexgait.video import render_video
+
+        frames = render_video(result, Path(args.video), progress=_progress("rendering"))
+    if args.json:
+        emit_json(result.metrics.as_dict())
+    else:
+        print_metrics(result)
+        for option, what in ((args.record, "recording"), (args.plot, "plot")):
+            if option:
+                print(f"{what} written to {option}")
+        if args.video:
+            print(f"video written to {args.video} ({frames} frames)")
+    if args.view:
+        _view(result)
+
+
+def run_model(args: argparse.Namespace) -> None:
+    robot = load_robot(args.robot)
+    settings = walk_settings(args, with_gait=False)
+    scene = build_scene(robot, settings.terrain, settings.servo_model, settings.friction, settings.physics_timestep)
+    path = Path(args.export)
+    scene.export(path)
+    m = scene.model
+    print(
+        f"{path}: {m.nbody} bodies, {m.njnt} joints, {m.nu} actuators ({settings.servo_model}), "
+        f"{m.ngeom} geoms, {m.nsensor} sensors, mass {robot.mass:.3f} kg, terrain {settings.terrain.spec}"
+    )
+
+
+def print_metrics(result: WalkResult) -> None:
+    m = result.metrics
+    s = result.settings
+    cot = "n/a (no progress)" if m.cost_of_transport is None else f"{m.cost_of_transport:.2f}"
+    ecot = "n/a" if m.electrical_cost_of_transport is None else f"{m.electrical_cost_of_transport:.1f}"
+    print(
+        f"walk: {s.gait.pattern.name} gait on {s.terrain.spec}, servo {s.servo_model}, μ = {s.friction:g}, "
+        f"{m.measured_time_s:g} s measured"
+    )
+    print(f"  sum of RMS motor powers  {m.sum_rms_power_w:9.3f} W   (the paper's metric)")
+    print(f"  mechanical energy        {m.energy_j:9.3f} J   positive work {m.positive_work_j:.3f} J")
+    print(f"  electrical energy        {m.electrical_energy_j:9.3f} J   cost of transport {cot} (electrical {ecot})")
+    print(
+        f"  distance                 {m.distance_m * 1000:9.1f} mm  lateral {m.lateral_deviation_m * 1000:.1f} mm, "
+        f"heading change {m.heading_change_deg:.2f}°, mean speed {m.mean_speed_mps * 1000:.2f} mm/s"
+    )
+    print(
+        f"  peak torque              {m.peak_torque_nm:9.3f} N·m saturated {m.torque_saturation_fraction:.1%} "
+        "of samples"
+    )
+    print(f"  min stability margin     {m.min_stability_margin_m * 1000:9.1f} mm")
+    print(
+        f"  fell {m.fell}, slipped {m.slipped} (largest slide {m.max_slip_m * 1000:.1f} mm), "
+        f"self-collisions {m.collisions}"
+    )
+    print(
+        f"  {m.physics_steps} physics steps, {m.sim_time_s:g} s simulated in {m.wall_time_s:.2f} s "
+        f"(real-time factor {m.real_time_factor:.0f})"
+    )
+
+
+def _progress(what: str) -> Any:
+    if not sys.stderr.isatty():
+        return None
+
+    def show(fraction: float) -> None:
+        sys.stderr.write(f"\r{what} {fraction:6.1%}")
+        if fraction >= 1.0:
+            sys.stderr.write("\r" + " " * (len(what) + 8) + "\r")
+        sys.stderr.flush()
+
+    return show
+
+
+def _view(result: WalkResult) -> None:
+    import time
+
+    import mujoco
+    import mujoco.viewer
+
+    model, data = result.scene.model, mujoco.MjData(result.scene.model)
+    try:
+        with mujoco.viewer.launch_passive(model, data) as viewer:
+            for qpos in result.recording.qpos[:: max(1, round(1 / (60 * result.scene.timestep)))]:
+                if not viewer.is_running():
+                    break
+                data.qpos[:] = qpos
+                mujoco.mj_forward(model, data)
+                viewer.sync()
+                time.sleep(1 / 60)
+    except Exception as exc:  # no display, or no GLFW
+        raise HexgaitError(f"cannot open MuJoCo's viewer ({exc}); it needs a display") from None

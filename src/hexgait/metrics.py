@@ -1,0 +1,196 @@
+"""What a walk is judged by, computed from its recording over the measured window (after settling).
+
+With τ_j, ω_j the torque and speed of motor j sampled every physics step dt over a window of duration T:
+
+- ``sum_rms_power_w`` (the paper's metric) = Σ_j sqrt(mean_t (τ_j ω_j)²)
+- ``energy_j`` = Σ_t Σ_j |τ_j ω_j| dt; ``positive_work_j`` = Σ_t Σ_j max(τ_j ω_j, 0) dt
+- ``electrical_energy_j`` = Σ_t Σ_j max(P_j, 0) dt with P = I² R + Ke I ω, I = τ / Kt (:mod:`hexgait.servo`);
+  power the servos would regenerate is taken as lost, as in the MX-106's driver
+- ``cost_of_transport`` = energy / (m g d), ``electrical_cost_of_transport`` likewise; null when d ≤ 1 mm
+- ``distance_m`` d: displacement of the body along the commanded direction (the body's x axis if V = 0) at the
+  start of the window; ``lateral_deviation_m``: its size across it; ``heading_change_deg``: yaw about the
+  terrain normal; ``mean_speed_mps`` = d / T
+- ``peak_torque_nm``; ``torque_saturation_fraction``: share of motor samples at ≥ 99.9 % of the torque limit
+- ``min_stability_margin_m``: the smallest static margin of the measured centre of mass over the loaded feet
+  (normal force ≥ 3 % of the robot's weight), projected along gravity, sampled at each control tick
+- ``fell``: the body touched the ground, or tilted more than 45° from the terrain normal
+- ``slipped``: a loaded foot slid more than 10 mm over one contact (``max_slip_m`` is the largest slide), or the
+  whole robot slid: its body ended more than 20 mm + 25 % of the commanded travel away from where the commanded
+  (V, ω_z) would have taken it (``body_slide_m`` is that distance, in the terrain plane)
+- ``collisions``: self-collisions, counted as the times a contact between two robot parts begins
+- ``sim_time_s``, ``physics_steps``: the whole run, settling included; ``wall_time_s``; ``real_time_factor``
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from hexgait.gait import GaitParameters, stability_margin
+from hexgait.servo import electrical_power
+
+if TYPE_CHECKING:  # the simulation imports this module
+    from hexgait.model import Scene
+    from hexgait.simulation import Recording
+
+GRAVITY = 9.81  # m/s², as in the MuJoCo model
+FALL_TILT = math.radians(45.0)
+SLIP_LIMIT = 0.01  # m of sliding in one contact
+BODY_SLIDE_LIMIT = 0.02  # m, plus BODY_SLIDE_SHARE of the commanded travel
+BODY_SLIDE_SHARE = 0.25
+LOAD_SHARE = 0.03  # a foot carrying at least this share of the weight is loaded
+_MIN_DISTANCE = 1e-3  # m: below this a cost of transport means nothing
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """The metrics of one walk, in SI units (see the module docstring for the formulas)."""
+
+    sum_rms_power_w: float
+    energy_j: float
+    positive_work_j: float
+    electrical_energy_j: float
+    cost_of_transport: float | None
+    electrical_cost_of_transport: float | None
+    distance_m: float
+    lateral_deviation_m: float
+    heading_change_deg: float
+    mean_speed_mps: float
+    peak_torque_nm: float
+    torque_saturation_fraction: float
+    min_stability_margin_m: float
+    fell: bool
+    slipped: bool
+    max_slip_m: float
+    body_slide_m: float
+    collisions: int
+    measured_time_s: float
+    sim_time_s: float
+    physics_steps: int
+    wall_time_s: float
+    real_time_factor: float
+
+    def as_dict(self) -> dict[str, Any]:
+        """The metrics as a plain dict, in field order."""
+        return asdict(self)
+
+
+def compute_metrics(
+    scene: Scene,
+    recording: Recording,
+    gait: GaitParameters,
+    steps_per_tick: int,
+    wall_time: float,
+    total_steps: int,
+) -> Metrics:
+    """The metrics of a recorded walk."""
+    robot = scene.robot
+    dt = scene.timestep
+    window = len(recording.t) * dt
+    power = recording.power
+    electrical = electrical_power(recording.tau, recording.omega, robot.servo)
+    energy = float(np.abs(power).sum() * dt)
+    electrical_energy = float(np.clip(electrical, 0.0, None).sum() * dt)
+    weight = robot.mass * GRAVITY
+    normal = scene.terrain.normal
+
+    start = _rotation(recording.body_quat[0])
+    velocity = np.array([*gait.velocity, 0.0])
+    direction_body = velocity / np.linalg.norm(velocity) if np.any(velocity) else np.array([1.0, 0.0, 0.0])
+    direction = start @ direction_body
+    across = start @ np.cross([0.0, 0.0, 1.0], direction_body)
+    displacement = recording.body_pos[-1] - recording.body_pos[0]
+    distance = float(displacement @ direction)
+    commanded = start @ _commanded_displacement(gait, window)
+    body_slide = displacement - commanded
+    body_slide = float(np.linalg.norm(body_slide - (body_slide @ normal) * normal))
+    foot_slide = _max_slip(recording, LOAD_SHARE * weight, normal)
+    body_slid = body_slide > BODY_SLIDE_LIMIT + BODY_SLIDE_SHARE * float(np.linalg.norm(commanded))
+
+    def per_metre(joules: float) -> float | None:
+        return joules / (weight * distance) if distance > _MIN_DISTANCE else None
+
+    sim_time = total_steps * dt
+    limit = robot.servo.torque_limit
+    return Metrics(
+        sum_rms_power_w=float(np.sqrt(np.mean(power**2, axis=0)).sum()),
+        energy_j=energy,
+        positive_work_j=float(np.clip(power, 0.0, None).sum() * dt),
+        electrical_energy_j=electrical_energy,
+        cost_of_transport=per_metre(energy),
+        electrical_cost_of_transport=per_metre(electrical_energy),
+        distance_m=distance,
+        lateral_deviation_m=float(abs(displacement @ across)),
+        heading_change_deg=math.degrees(_heading_change(start, _rotation(recording.body_quat[-1]), normal)),
+        mean_speed_mps=distance / window,
+        peak_torque_nm=float(np.abs(recording.tau).max()),
+        torque_saturation_fraction=float(np.mean(np.abs(recording.tau) >= 0.999 * limit)),
+        min_stability_margin_m=_min_stability_margin(recording, steps_per_tick, LOAD_SHARE * weight),
+        fell=_fell(recording, normal),
+        slipped=foot_slide > SLIP_LIMIT or body_slid,
+        max_slip_m=foot_slide,
+        body_slide_m=body_slide,
+        collisions=int(np.count_nonzero(np.diff((recording.self_contacts > 0).astype(int), prepend=0) == 1)),
+        measured_time_s=window,
+        sim_time_s=sim_time,
+        physics_steps=total_steps,
+        wall_time_s=wall_time,
+        real_time_factor=sim_time / wall_time if wall_time > 0 else math.inf,
+    )
+
+
+def _commanded_displacement(gait: GaitParameters, duration: float) -> np.ndarray:
+    """Where the body would be after ``duration`` at body velocity V and yaw rate ω_z, in its start frame, m."""
+    w, (vx, vy) = gait.yaw_rate, gait.velocity
+    along = duration if w == 0.0 else math.sin(w * duration) / w
+    turn = 0.0 if w == 0.0 else (1.0 - math.cos(w * duration)) / w
+    return np.array([along * vx - turn * vy, turn * vx + along * vy, 0.0])
+
+
+def _rotation(quat: np.ndarray) -> np.ndarray:
+    w, x, y, z = quat / np.linalg.norm(quat)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def _heading_change(start: np.ndarray, end: np.ndarray, normal: np.ndarray) -> float:
+    """Signed angle about ``normal`` from the start body x axis to the end one, both projected on the terrain."""
+    a, b = (r[:, 0] - (r[:, 0] @ normal) * normal for r in (start, end))
+    return math.atan2(float(normal @ np.cross(a, b)), float(a @ b))
+
+
+def _min_stability_margin(recording: Recording, steps_per_tick: int, load: float) -> float:
+    ticks = range(steps_per_tick - 1, len(recording.t), steps_per_tick)
+    margins = [
+        stability_margin(recording.com[i, :2], recording.foot_pos[i, recording.foot_force[i] >= load, :2])
+        for i in ticks
+    ]
+    return float(min(margins)) if margins else math.nan
+
+
+def _fell(recording: Recording, normal: np.ndarray) -> bool:
+    if np.any(recording.body_ground_contacts > 0):
+        return True
+    up = np.array([_rotation(q)[:, 2] for q in recording.body_quat[:: max(1, len(recording.t) // 400)]])
+    return bool(np.any(up @ normal < math.cos(FALL_TILT)))
+
+
+def _max_slip(recording: Recording, load: float, normal: np.ndarray) -> float:
+    """Largest slide of a loaded foot over one contact, in the terrain plane, m."""
+    largest = 0.0
+    for leg in range(recording.foot_force.shape[1]):
+        loaded = (recording.foot_force[:, leg] >= load).astype(int)
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], loaded, [0]])))
+        for begin, end in zip(edges[::2], edges[1::2], strict=True):
+            slide = recording.foot_pos[end - 1, leg] - recording.foot_pos[begin, leg]
+            slide -= (slide @ normal) * normal
+            largest = max(largest, float(np.linalg.norm(slide)))
+    return largest

@@ -1,0 +1,64 @@
+"""Rendering a walk to MP4 off-screen, with a camera that follows the robot.
+
+MuJoCo renders through EGL or OSMesa when there is no display (``MUJOCO_GL``; hexgait picks ``egl`` by default
+on a Linux machine without a display). On Debian, ``libegl1`` with ``libgl1-mesa-dri`` or ``libosmesa6`` provide a
+software GL.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from hexgait.errors import HexgaitError
+from hexgait.model import TORSO
+from hexgait.simulation import WalkResult
+
+_GL_HELP = (
+    "install a GL for off-screen rendering: on Debian/Ubuntu 'apt-get install libegl1 libgl1-mesa-dri' "
+    "(MUJOCO_GL=egl) or 'apt-get install libosmesa6' (MUJOCO_GL=osmesa)"
+)
+
+
+def render_video(
+    result: WalkResult,
+    path: Path,
+    fps: int = 30,
+    size: tuple[int, int] = (640, 480),
+    progress: Callable[[float], None] | None = None,
+) -> int:
+    """Write the measured window of a walk as an MP4 at ``fps`` frames per second; returns the frame count."""
+    import imageio.v2 as imageio  # only when a video is asked for
+
+    model = result.scene.model
+    data = mujoco.MjData(model)
+    width, height = size
+    try:
+        renderer = mujoco.Renderer(model, height=height, width=width)
+    except Exception as exc:  # MuJoCo raises plain exceptions for a missing GL
+        backend = os.environ.get("MUJOCO_GL", "glfw")
+        raise HexgaitError(f"cannot render with MUJOCO_GL={backend} ({exc}); {_GL_HELP}") from None
+    camera = mujoco.MjvCamera()
+    camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+    camera.trackbodyid = model.body(TORSO).id
+    camera.distance, camera.elevation, camera.azimuth = 1.4, -22.0, 135.0
+    qpos = result.recording.qpos
+    stride = max(1, round(1.0 / (fps * result.scene.timestep)))
+    frames = range(0, len(qpos), stride)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        with imageio.get_writer(path, fps=fps, codec="libx264", quality=7, macro_block_size=8) as writer:
+            for count, index in enumerate(frames, start=1):
+                data.qpos[:] = qpos[index]
+                mujoco.mj_forward(model, data)
+                renderer.update_scene(data, camera=camera)
+                writer.append_data(np.asarray(renderer.render()))
+                if progress is not None and count % 30 == 0:
+                    progress(count / len(frames))
+    finally:
+        renderer.close()
+    return len(frames)

@@ -1,0 +1,95 @@
+"""Physical sanity of the simulated walk: the checks a legged-robotics engineer would make first."""
+
+import numpy as np
+import pytest
+
+from hexgait.gait import GaitParameters, named_pattern
+from hexgait.simulation import DivergenceError, WalkSettings, _check_divergence, simulate_walk
+from hexgait.terrain import parse_terrain
+
+
+def _walk(robot, gait=None, **settings):
+    return simulate_walk(robot, WalkSettings(gait=gait or GaitParameters(), **settings))
+
+
+@pytest.fixture(scope="module")
+def paper_walk(robot):
+    """The paper's default: wave gait, 10 mm/s, one 6 s cycle, flat ground, μ = 1."""
+    return _walk(robot)
+
+
+def test_one_wave_cycle_at_10_mm_per_s_covers_60_mm_without_falling(paper_walk):
+    m = paper_walk.metrics
+    assert m.distance_m == pytest.approx(0.060, rel=0.15)
+    assert not m.fell and not m.slipped
+    assert m.lateral_deviation_m < 0.01
+    assert m.min_stability_margin_m > 0.0
+
+
+def test_standing_still_costs_no_mechanical_work_beyond_noise(robot, paper_walk):
+    standing = _walk(robot, GaitParameters(velocity=(0.0, 0.0), step_height=0.0)).metrics
+    assert standing.energy_j < 0.02 * paper_walk.metrics.energy_j
+    assert abs(standing.distance_m) < 1e-3
+    # Holding the body up still costs electrical power: copper losses of the holding torques.
+    assert standing.electrical_energy_j > 0.0
+
+
+def test_power_rises_with_step_height(robot):
+    powers = [_walk(robot, GaitParameters(step_height=s)).metrics.sum_rms_power_w for s in (0.025, 0.1)]
+    assert powers[1] > powers[0]
+
+
+def test_the_feet_carry_the_weight(paper_walk, robot):
+    total = paper_walk.recording.foot_force.sum(axis=1)
+    assert np.median(total) == pytest.approx(robot.mass * 9.81, rel=0.05)
+
+
+def test_a_60_degree_slope_at_mu_1_cannot_be_climbed(robot):
+    m = _walk(robot, terrain=parse_terrain("slope:60"), friction=1.0).metrics
+    assert m.slipped or m.fell
+    assert m.distance_m < 0.0  # it goes down, not up
+
+
+def test_friction_decides_a_moderate_slope(robot):
+    """tan 25° = 0.47: μ = 1 holds, μ = 0.3 cannot."""
+    terrain = parse_terrain("slope:25")
+    grippy = _walk(robot, terrain=terrain, friction=1.0).metrics
+    slick = _walk(robot, terrain=terrain, friction=0.3).metrics
+    assert not grippy.slipped and grippy.distance_m > 0.04
+    assert slick.slipped or slick.fell
+    assert slick.distance_m < 0.0
+
+
+def test_same_inputs_give_identical_results(robot):
+    settings = WalkSettings(gait=GaitParameters(pattern=named_pattern("tripod")), terrain=parse_terrain("rough:0.03:5"))
+    a, b = simulate_walk(robot, settings), simulate_walk(robot, settings)
+    timing = {"wall_time_s", "real_time_factor"}
+    assert {k: v for k, v in a.metrics.as_dict().items() if k not in timing} == {
+        k: v for k, v in b.metrics.as_dict().items() if k not in timing
+    }
+    np.testing.assert_array_equal(a.recording.qpos, b.recording.qpos)
+
+
+def test_both_servo_models_walk(robot):
+    m = _walk(robot, servo_model="mx106").metrics
+    assert not m.fell
+    assert m.distance_m > 0.03
+    assert m.peak_torque_nm <= robot.servo.torque_limit + 1e-9
+
+
+def test_divergence_is_an_error_not_numbers(robot, paper_walk):
+    scene = paper_walk.scene
+    import mujoco
+
+    data = mujoco.MjData(scene.model)
+    states = np.zeros((10, mujoco.mj_stateSize(scene.model, mujoco.mjtState.mjSTATE_FULLPHYSICS)))
+    states[7, 3] = np.nan
+    with pytest.raises(DivergenceError, match="simulation diverged near t = "):
+        _check_divergence(scene.model, data, states, first_tick=0, steps=10, rate=20.0)
+
+
+def test_unreachable_parameters_are_refused_before_simulating(robot):
+    from hexgait.errors import UnreachableError
+
+    with pytest.raises(UnreachableError, match="out of reach"):
+        _walk(robot, GaitParameters(body_height=0.4))

@@ -1,0 +1,107 @@
+"""End-to-end tests of `hexgait walk` and `hexgait model`."""
+
+import json
+import os
+import subprocess
+import sys
+
+import mujoco
+import numpy as np
+import pytest
+
+from hexgait.record import load_recording
+
+FAST = ["--servo", "mx106", "--duration", "1", "--settle-time", "0.5"]  # a short walk on the cheaper servo model
+
+
+def hexgait(*args, timeout=300):
+    return subprocess.run([sys.executable, "-m", "hexgait", *args], capture_output=True, text=True, timeout=timeout)
+
+
+def test_walk_json_is_one_object_of_every_metric():
+    result = hexgait("walk", *FAST, "--json")
+    assert result.returncode == 0, result.stderr
+    metrics = json.loads(result.stdout)
+    expected = {
+        "sum_rms_power_w",
+        "energy_j",
+        "positive_work_j",
+        "electrical_energy_j",
+        "cost_of_transport",
+        "electrical_cost_of_transport",
+        "distance_m",
+        "lateral_deviation_m",
+        "heading_change_deg",
+        "mean_speed_mps",
+        "peak_torque_nm",
+        "torque_saturation_fraction",
+        "min_stability_margin_m",
+        "fell",
+        "slipped",
+        "collisions",
+        "sim_time_s",
+        "physics_steps",
+        "wall_time_s",
+        "real_time_factor",
+    }
+    assert expected <= set(metrics)
+    assert metrics["sim_time_s"] == pytest.approx(1.5)
+    assert metrics["physics_steps"] == 750  # 1.5 s at the mx106 default of 2 ms
+
+
+def test_walk_prints_a_readable_summary_and_records_the_time_series(tmp_path):
+    path = tmp_path / "walk.npz"
+    result = hexgait("walk", *FAST, "--gait", "tripod", "--record", str(path))
+    assert result.returncode == 0, result.stderr
+    assert "sum of RMS motor powers" in result.stdout and "distance" in result.stdout
+    recording, meta = load_recording(path)
+    assert recording.tau.shape == recording.omega.shape == (500, 24)
+    np.testing.assert_allclose(recording.power, recording.tau * recording.omega)
+    assert meta["settings"]["gait"] == "tripod"
+    assert meta["metrics"]["physics_steps"] == 750
+    assert np.diff(recording.t) == pytest.approx(0.002)
+
+
+def test_model_export_loads_in_plain_mujoco(tmp_path):
+    path = tmp_path / "scene.xml"
+    result = hexgait("model", "--terrain", "rough:0.05:2", "--export", str(path))
+    assert result.returncode == 0, result.stderr
+    model = mujoco.MjModel.from_xml_path(str(path))
+    assert model.nu == 24 and model.nhfield == 1
+    data = mujoco.MjData(model)
+    mujoco.mj_step(model, data, nstep=10)
+    assert np.all(np.isfinite(data.qpos))
+
+
+def test_walk_renders_a_video_with_frames(tmp_path):
+    path = tmp_path / "walk.mp4"
+    result = hexgait("walk", *FAST, "--video", str(path))
+    if result.returncode != 0 and "cannot render" in result.stderr and not os.environ.get("CI"):
+        pytest.skip(f"no off-screen GL on this machine: {result.stderr.strip()}")  # CI installs one and must pass
+    assert result.returncode == 0, result.stderr
+    import imageio.v2 as imageio
+
+    reader = imageio.get_reader(path)
+    frames = [frame for frame in reader]
+    assert len(frames) == 30  # 1 s at 30 frames per second
+    assert frames[0].shape == (480, 640, 3)
+    assert frames[0].std() > 10  # a picture, not a blank
+
+
+@pytest.mark.parametrize(
+    ("args", "fragment"),
+    [
+        (["walk", "--terrain", "lava"], "terrain 'lava' is not valid"),
+        (["walk", "--friction", "-1"], "friction -1.0: must be in (0, 10]"),
+        (["walk", "--body-height", "0.4"], "out of reach"),
+        (["walk", "--timestep", "0.003"], "must be a whole number of steps"),
+        (["walk", "--servo", "robotis"], "invalid choice: 'robotis'"),
+        (["walk", "--duration", "0"], "duration 0.0 s: must be > 0"),
+        (["walk", "--cycles", "2", "--duration", "3"], "give --cycles or --duration, not both"),
+    ],
+)
+def test_walk_refuses_bad_input_in_one_line(args, fragment):
+    result = hexgait(*args)
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and fragment in lines[0], result.stderr
