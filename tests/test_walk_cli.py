@@ -69,8 +69,12 @@ def test_model_export_loads_in_plain_mujoco(tmp_path):
     model = mujoco.MjModel.from_xml_path(str(path))
     assert model.nu == 24 and model.nhfield == 1
     data = mujoco.MjData(model)
-    mujoco.mj_step(model, data, nstep=10)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("stand").id)
+    start = data.qpos[2]
+    mujoco.mj_step(model, data, nstep=500)  # a second of standing on the rough ground
     assert np.all(np.isfinite(data.qpos))
+    assert abs(data.qpos[2] - start) < 0.02  # it stands: neither sinks nor jumps
+    assert not any(w.number for w in data.warning)
 
 
 def test_walk_renders_a_video_with_frames(tmp_path):

@@ -65,9 +65,13 @@ class Scene:
         """The columns of one sensor in ``sensordata`` of shape (..., nsensordata)."""
         return sensordata[..., self.sensors[name]]
 
-    def export(self, path: Path) -> None:
-        """Write the scene as MJCF that plain ``mujoco`` loads."""
-        path.write_text(self.spec.to_xml(), encoding="utf-8")
+    def export(self, path: Path, keyframe: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+        """Write the scene as MJCF that plain ``mujoco`` loads, with an optional ``stand`` keyframe (qpos, ctrl)."""
+        spec = mujoco.MjSpec.from_string(self.spec.to_xml())  # an independent copy, as plain MuJoCo will read it
+        if keyframe is not None:
+            spec.add_key(name="stand", qpos=keyframe[0].tolist(), ctrl=keyframe[1].tolist())
+            spec.compile()
+        path.write_text(spec.to_xml(), encoding="utf-8")
 
 
 def build_scene(
@@ -129,7 +133,7 @@ def _add_visuals(spec: mujoco.MjSpec) -> None:
         rgb1=[0.78, 0.80, 0.82],
         rgb2=[0.62, 0.65, 0.68],
     )
-    spec.add_material(name="ground", textures=["", "grid"], texrepeat=[40, 40])
+    spec.add_material(name="ground", textures=["", "grid"], texrepeat=[40, 40])  # slot 1: the RGB texture
     # A spot light that follows the robot: crisp shadows without the artefacts of a directional light's huge map.
     spec.worldbody.add_light(
         pos=[0, 0, 2.0],

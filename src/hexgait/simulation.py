@@ -219,6 +219,15 @@ def start_orientation(terrain: Terrain, heading: float) -> np.ndarray:
     return pitch @ yaw
 
 
+def standing_keyframe(scene: Scene, gait: GaitParameters, heading: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """The (qpos, ctrl) of the robot standing on the scene's terrain at the start of a walk."""
+    generator = GaitGenerator(scene.robot, gait)
+    stance = generator.standing_stance()
+    data = mujoco.MjData(scene.model)
+    _place_standing(scene, data, stance.q, gait.body_height, heading, generator.home)
+    return data.qpos.copy(), data.ctrl.copy()
+
+
 def _place_standing(
     scene: Scene, data: mujoco.MjData, q: np.ndarray, body_height: float, heading: float, home: np.ndarray
 ) -> None:
@@ -246,6 +255,13 @@ def _check_divergence(
     model: mujoco.MjModel, data: mujoco.MjData, states: np.ndarray, first_tick: int, steps: int, rate: float
 ) -> None:
     speeds = states[:, 1 + model.nq : 1 + model.nq + model.nv]
+    if any(
+        data.warning[w].number > 0 for w in (mujoco.mjtWarning.mjWARN_CONTACTFULL, mujoco.mjtWarning.mjWARN_CNSTRFULL)
+    ):
+        raise DivergenceError(
+            f"near t = {(first_tick + len(states) / steps) / rate:.3f} s MuJoCo ran out of memory for contacts and "
+            "dropped some: the results would be wrong (a terrain too fine for the feet, or the robot buried in it)"
+        )
     bad_acc = data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0
     finite = np.isfinite(states).all(axis=1)
     fast = np.abs(speeds).max(axis=1) > _MAX_SPEED

@@ -13,9 +13,17 @@ from hexgait.cli.gait import add_gait_options, cycles, gait_parameters
 from hexgait.cli.output import emit_json
 from hexgait.description import load_robot
 from hexgait.errors import HexgaitError
+from hexgait.gait import GaitParameters
 from hexgait.model import build_scene
 from hexgait.servo import SERVO_MODELS
-from hexgait.simulation import DEFAULT_SETTLE_TIME, DEFAULT_TIMESTEPS, WalkResult, WalkSettings, simulate_walk
+from hexgait.simulation import (
+    DEFAULT_SETTLE_TIME,
+    DEFAULT_TIMESTEPS,
+    WalkResult,
+    WalkSettings,
+    simulate_walk,
+    standing_keyframe,
+)
 from hexgait.terrain import DEFAULT_GRID_SPACING, parse_terrain
 
 
@@ -141,10 +149,10 @@ def run_model(args: argparse.Namespace) -> None:
     settings = walk_settings(args, with_gait=False)
     scene = build_scene(robot, settings.terrain, settings.servo_model, settings.friction, settings.physics_timestep)
     path = Path(args.export)
-    scene.export(path)
+    scene.export(path, keyframe=standing_keyframe(scene, GaitParameters(), settings.heading))
     m = scene.model
     print(
-        f"{path}: {m.nbody} bodies, {m.njnt} joints, {m.nu} actuators ({settings.servo_model}), "
+        f"{path}: {m.nbody} bodies, {m.njnt} joints, {m.nu} actuators ({settings.servo_model}), keyframe 'stand', "
         f"{m.ngeom} geoms, {m.nsensor} sensors, mass {robot.mass:.3f} kg, terrain {settings.terrain.spec}"
     )
 
