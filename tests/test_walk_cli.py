@@ -109,3 +109,19 @@ def test_walk_refuses_bad_input_in_one_line(args, fragment):
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: ") and fragment in lines[0], result.stderr
+
+
+def test_missing_gl_names_the_packages_to_install_before_simulating():
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    env["MUJOCO_GL"] = "glfw"  # GLFW needs a display: without one there is no GL
+    result = subprocess.run(
+        [sys.executable, "-m", "hexgait", "walk", "--video", "x.mp4"],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+    )
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: cannot render") and "apt-get install libegl1" in lines[0]
+    assert result.stdout == ""  # refused before any physics ran

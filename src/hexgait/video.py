@@ -8,6 +8,7 @@ software GL.
 from __future__ import annotations
 
 import os
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 
@@ -24,6 +25,19 @@ _GL_HELP = (
 )
 
 
+def check_offscreen_gl() -> None:
+    """Fail now, with what to install, if MuJoCo cannot open an off-screen GL context."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            context = mujoco.GLContext(64, 64)
+            context.make_current()
+            context.free()
+    except Exception as exc:  # MuJoCo raises plain exceptions for a missing GL
+        backend = os.environ.get("MUJOCO_GL", "glfw")
+        raise HexgaitError(f"cannot render with MUJOCO_GL={backend} ({exc}); {_GL_HELP}") from None
+
+
 def render_video(
     result: WalkResult,
     path: Path,
@@ -38,7 +52,9 @@ def render_video(
     data = mujoco.MjData(model)
     width, height = size
     try:
-        renderer = mujoco.Renderer(model, height=height, width=width)
+        with warnings.catch_warnings():  # GLFW warns before MuJoCo raises; the error below says it all
+            warnings.simplefilter("ignore")
+            renderer = mujoco.Renderer(model, height=height, width=width)
     except Exception as exc:  # MuJoCo raises plain exceptions for a missing GL
         backend = os.environ.get("MUJOCO_GL", "glfw")
         raise HexgaitError(f"cannot render with MUJOCO_GL={backend} ({exc}); {_GL_HELP}") from None

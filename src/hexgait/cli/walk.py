@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -118,6 +119,16 @@ def settings_summary(settings: WalkSettings) -> dict[str, Any]:
 def run_walk(args: argparse.Namespace) -> None:
     robot = load_robot(args.robot)
     settings = walk_settings(args)
+    if (
+        args.view
+        and sys.platform.startswith("linux")
+        and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+    ):
+        raise HexgaitError("--view opens MuJoCo's viewer and needs a display; use --video FILE.mp4 without one")
+    if args.video:
+        from hexgait.video import check_offscreen_gl
+
+        check_offscreen_gl()  # before the physics, not after it
     result = simulate_walk(robot, settings, progress=_progress("simulating"))
     if args.record:
         from hexgait.record import save_recording
