@@ -110,7 +110,7 @@ def test_gait_plot_is_written(tmp_path):
         (["gait", "--speed", "fast"], ["speed 'fast': not a list of numbers"]),
         (["gait", "--cycle-time", "6.01"], ["cycle time 6.01 s", "whole number"]),
         (["gait", "--body-height", "0.5"], ["out of reach", "at t = 0.000 s"]),
-        (["gait", "--phase-offsets", "LF=0"], ["--phase-offsets needs --duty-factor"]),
+        (["gait", "--phase-offsets", "LF=0"], ["phase offsets need a duty factor"]),
         (["ik", "1,0,0"], ["leg LF", "out of reach", "reach"]),
         (["ik", "0.2,0"], ["need 3 comma-separated numbers"]),
         (["ik", "0.2,0,-0.1", "--leg", "XX"], ["invalid choice: 'XX'"]),

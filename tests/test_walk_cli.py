@@ -57,7 +57,7 @@ def test_walk_prints_a_readable_summary_and_records_the_time_series(tmp_path):
     recording, meta = load_recording(path)
     assert recording.tau.shape == recording.omega.shape == (500, 24)
     np.testing.assert_allclose(recording.power, recording.tau * recording.omega)
-    assert meta["settings"]["gait"] == "tripod"
+    assert meta["settings"]["gait"] == "tripod" and meta["settings"]["servo"] == "mx106"
     assert meta["metrics"]["physics_steps"] == 750
     assert np.diff(recording.t) == pytest.approx(0.002)
 
@@ -101,7 +101,7 @@ def test_walk_renders_a_video_with_frames(tmp_path):
         (["walk", "--timestep", "0.003"], "must be a whole number of steps"),
         (["walk", "--servo", "robotis"], "invalid choice: 'robotis'"),
         (["walk", "--duration", "0"], "duration 0.0 s: must be > 0"),
-        (["walk", "--cycles", "2", "--duration", "3"], "give --cycles or --duration, not both"),
+        (["walk", "--cycles", "2", "--duration", "3"], "give cycles or duration, not both"),
     ],
 )
 def test_walk_refuses_bad_input_in_one_line(args, fragment):

@@ -17,10 +17,9 @@ from hexgait.gait import (
     GaitGenerator,
     GaitParameters,
     GaitTrajectory,
-    custom_pattern,
-    named_pattern,
 )
 from hexgait.kinematics.leg import JOINT_SYMBOLS
+from hexgait.scenario import gait_parameters
 
 _DEFAULTS = GaitParameters()
 
@@ -56,28 +55,24 @@ def add_gait_options(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--cycles", metavar="N", help="whole gait cycles (default 1)")
 
 
-def gait_parameters(args: argparse.Namespace) -> GaitParameters:
-    """GaitParameters from the options of :func:`add_gait_options`; bad values raise HexgaitError."""
-    d = _DEFAULTS
-    duty = None if args.duty_factor is None else number(args.duty_factor, "duty factor")
+def gait_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The scenario parameters given by the options of :func:`add_gait_options` (those not given are absent)."""
+    params: dict[str, Any] = {"gait": args.gait, "solution": args.solution}
+    if args.duty_factor is not None:
+        params["duty_factor"] = number(args.duty_factor, "duty factor")
     if args.phase_offsets is not None:
-        if duty is None:
-            raise HexgaitError("--phase-offsets needs --duty-factor: a custom gait has no duty factor of its own")
-        pattern = custom_pattern(_phase_offsets(args.phase_offsets), duty)
-    else:
-        pattern = named_pattern(args.gait, duty)
-    speed = d.velocity if args.speed is None else numbers(args.speed, (1, 2), "speed")
-    return GaitParameters(
-        pattern=pattern,
-        cycle_time=_or(args.cycle_time, "cycle time", d.cycle_time),
-        velocity=(speed[0], speed[1] if len(speed) == 2 else 0.0),
-        yaw_rate=_or(args.yaw_rate, "yaw rate", d.yaw_rate),
-        body_height=_or(args.body_height, "body height", d.body_height),
-        foot_radius=_or(args.foot_radius, "foot radius", d.foot_radius),
-        step_height=_or(args.step_height, "step height", d.step_height),
-        rate=_or(args.rate, "rate", d.rate),
-        solution=args.solution,
-    )
+        params["phase_offsets"] = args.phase_offsets
+    if args.speed is not None:
+        speed = numbers(args.speed, (1, 2), "speed")
+        params["speed"] = speed[0]
+        params["lateral_speed"] = speed[1] if len(speed) == 2 else 0.0
+    for option in ("cycle_time", "yaw_rate", "body_height", "foot_radius", "step_height", "rate"):
+        text = getattr(args, option)
+        if text is not None:
+            params[option] = number(text, option.replace("_", " "))
+    if args.cycles is not None:
+        params["cycles"] = cycles(args)
+    return params
 
 
 def cycles(args: argparse.Namespace) -> int:
@@ -88,20 +83,6 @@ def cycles(args: argparse.Namespace) -> int:
     if value != int(value) or value < 1:
         raise HexgaitError(f"cycles {args.cycles!r}: must be a whole number >= 1")
     return int(value)
-
-
-def _or(text: str | None, what: str, default: float) -> float:
-    return default if text is None else number(text, what)
-
-
-def _phase_offsets(text: str) -> dict[str, float]:
-    phases: dict[str, float] = {}
-    for item in text.split(","):
-        leg, sep, value = item.partition("=")
-        if not sep:
-            raise HexgaitError(f"phase offset {item!r}: need LEG=PHASE, with LEG one of {', '.join(LEG_NAMES)}")
-        phases[leg.strip()] = number(value, f"phase offset of {leg.strip()}")
-    return phases
 
 
 def trajectory_summary(trajectory: GaitTrajectory) -> dict[str, Any]:
@@ -125,7 +106,7 @@ def trajectory_summary(trajectory: GaitTrajectory) -> dict[str, Any]:
 
 def run(args: argparse.Namespace) -> None:
     robot = load_robot(args.robot)
-    parameters = gait_parameters(args)
+    parameters = gait_parameters(gait_options(args))
     trajectory = GaitGenerator(robot, parameters).run(cycles(args))
     if args.plot:
         from hexgait.plots.gait import plot_gait  # matplotlib only when a plot is asked for

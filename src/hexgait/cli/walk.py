@@ -3,29 +3,28 @@
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import sys
 from pathlib import Path
 from typing import Any
 
 from hexgait.cli.arguments import add_json_option, add_robot_option, number
-from hexgait.cli.gait import add_gait_options, cycles, gait_parameters
+from hexgait.cli.gait import add_gait_options, gait_options
 from hexgait.cli.output import emit_json
 from hexgait.description import load_robot
 from hexgait.errors import HexgaitError
 from hexgait.gait import GaitParameters
 from hexgait.model import build_scene
+from hexgait.scenario import effective_parameters, walk_settings
 from hexgait.servo import SERVO_MODELS
 from hexgait.simulation import (
     DEFAULT_SETTLE_TIME,
     DEFAULT_TIMESTEPS,
     WalkResult,
-    WalkSettings,
     simulate_walk,
     standing_keyframe,
 )
-from hexgait.terrain import DEFAULT_GRID_SPACING, parse_terrain
+from hexgait.terrain import DEFAULT_GRID_SPACING
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -65,60 +64,27 @@ def add_physics_options(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--settle-time", metavar="S", help=f"standing before the gait (default {DEFAULT_SETTLE_TIME})")
 
 
-def walk_settings(args: argparse.Namespace, with_gait: bool = True) -> WalkSettings:
-    """WalkSettings from the options of :func:`add_gait_options` and :func:`add_physics_options`."""
-    spacing = DEFAULT_GRID_SPACING if args.grid_spacing is None else number(args.grid_spacing, "grid spacing")
-    values: dict[str, Any] = {
-        "terrain": parse_terrain(args.terrain, spacing),
-        "servo_model": args.servo,
-        "heading": math.radians(number(args.heading_deg, "heading")) if args.heading_deg else 0.0,
-    }
-    for option, key in (("friction", "friction"), ("timestep", "timestep"), ("settle_time", "settle_time")):
-        text = getattr(args, option, None)
+def physics_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The scenario parameters given by the options of :func:`add_physics_options`."""
+    params: dict[str, Any] = {"terrain": args.terrain, "servo": args.servo}
+    for option in ("grid_spacing", "heading_deg", "friction", "timestep", "settle_time"):
+        text = getattr(args, option)
         if text is not None:
-            values[key] = number(text, option.replace("_", " "))
-    if values.get("settle_time", 0.0) < 0.0:
-        raise HexgaitError(f"settle time {values['settle_time']} s: must be >= 0")
-    if with_gait:
-        values["gait"] = gait_parameters(args)
-        if getattr(args, "duration", None) is not None:
-            if args.cycles is not None:
-                raise HexgaitError("give --cycles or --duration, not both")
-            duration = number(args.duration, "duration")
-            if duration <= 0:
-                raise HexgaitError(f"duration {duration} s: must be > 0")
-            values["duration"] = duration
-        else:
-            values["cycles"] = cycles(args)
-    return WalkSettings(**values)
+            params[option] = number(text, option.replace("_", " "))
+    return params
 
 
-def settings_summary(settings: WalkSettings) -> dict[str, Any]:
-    """The settings of a walk as plain data (for records and result rows)."""
-    gait = settings.gait
-    return {
-        "gait": gait.pattern.name,
-        "duty_factor": gait.pattern.duty_factor,
-        "cycle_time_s": gait.cycle_time,
-        "velocity_mps": list(gait.velocity),
-        "yaw_rate_radps": gait.yaw_rate,
-        "body_height_m": gait.body_height,
-        "foot_radius_m": gait.foot_radius,
-        "step_height_m": gait.step_height,
-        "rate_hz": gait.rate,
-        "terrain": settings.terrain.spec,
-        "servo": settings.servo_model,
-        "friction": settings.friction,
-        "timestep_s": settings.physics_timestep,
-        "cycles": settings.cycles if settings.duration is None else None,
-        "duration_s": settings.duration,
-        "heading_rad": settings.heading,
-    }
+def walk_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The scenario parameters given by every option of `hexgait walk`."""
+    params = {**gait_options(args), **physics_options(args)}
+    if args.duration is not None:
+        params["duration"] = number(args.duration, "duration")
+    return params
 
 
 def run_walk(args: argparse.Namespace) -> None:
     robot = load_robot(args.robot)
-    settings = walk_settings(args)
+    settings = walk_settings(walk_options(args))
     if (
         args.view
         and sys.platform.startswith("linux")
@@ -133,7 +99,7 @@ def run_walk(args: argparse.Namespace) -> None:
     if args.record:
         from hexgait.record import save_recording
 
-        save_recording(result, Path(args.record), settings_summary(settings))
+        save_recording(result, Path(args.record), effective_parameters(walk_options(args)))
     if args.plot:
         from hexgait.plots.walk import plot_walk
 
@@ -157,7 +123,7 @@ def run_walk(args: argparse.Namespace) -> None:
 
 def run_model(args: argparse.Namespace) -> None:
     robot = load_robot(args.robot)
-    settings = walk_settings(args, with_gait=False)
+    settings = walk_settings(physics_options(args))
     scene = build_scene(robot, settings.terrain, settings.servo_model, settings.friction, settings.physics_timestep)
     path = Path(args.export)
     scene.export(path, keyframe=standing_keyframe(scene, GaitParameters(), settings.heading))
