@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 OUT ?= out
 
-.PHONY: demo video test lint bench clean
+.PHONY: demo video reproduce test lint bench clean
 
 $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -20,6 +20,10 @@ demo: $(BIN)/.installed
 # The same walk as a video (needs an off-screen GL: apt-get install libegl1 libgl1-mesa-dri).
 video: $(BIN)/.installed
 	$(BIN)/hexgait walk --video $(OUT)/walk.mp4
+
+# The paper's four studies and REPORT.md against its claims (about two minutes on two cores; --quick: one).
+reproduce: $(BIN)/.installed
+	$(BIN)/hexgait reproduce --out $(OUT)/reproduce
 
 test: $(BIN)/.installed
 	$(BIN)/python -m pytest

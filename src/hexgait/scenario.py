@@ -105,7 +105,8 @@ def coerce(name: str, value: Any) -> Any:
         else:
             typed = float(value)
     except (TypeError, ValueError):
-        raise HexgaitError(f"parameter {name} = {value!r}: not a {parameter.kind.__name__}") from None
+        wanted = {str: "a string", int: "a whole number", float: "a number"}[parameter.kind]
+        raise HexgaitError(f"parameter {name} = {value!r}: not {wanted}") from None
     if parameter.kind is float and not math.isfinite(typed):
         raise HexgaitError(f"parameter {name} = {value!r}: must be finite")
     if parameter.choices and typed not in parameter.choices:

@@ -5,11 +5,11 @@ from __future__ import annotations
 import sys
 
 from hexgait import __version__
-from hexgait.cli import gait, kinematics, robot, walk
+from hexgait.cli import gait, kinematics, robot, studies, walk
 from hexgait.cli.arguments import Parser, protect_number_lists
 from hexgait.errors import HexgaitError
 
-_COMMANDS = (robot, kinematics, gait, walk)
+_COMMANDS = (robot, kinematics, gait, walk, studies)
 
 
 def build_parser() -> Parser:

@@ -37,7 +37,7 @@ def add_gait_options(parser: argparse.ArgumentParser) -> None:
     """The options of every command that runs a gait; read them back with :func:`gait_parameters`."""
     d = _DEFAULTS
     group = parser.add_argument_group("gait (SI units)")
-    group.add_argument("--gait", default=d.pattern.name, choices=GAIT_NAMES, help="named gait (default wave)")
+    group.add_argument("--gait", choices=GAIT_NAMES, help="named gait (default wave)")
     group.add_argument("--duty-factor", metavar="B", help="β = s / T in (0, 1) (default: the gait's own)")
     group.add_argument(
         "--phase-offsets",
@@ -51,13 +51,13 @@ def add_gait_options(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--foot-radius", metavar="R", help=f"home foot circle radius, m (default {d.foot_radius})")
     group.add_argument("--step-height", metavar="S", help=f"transfer apex height, m (default {d.step_height})")
     group.add_argument("--rate", metavar="F", help=f"control rate f, Hz (default {d.rate})")
-    group.add_argument("--solution", type=int, choices=(1, 2), default=d.solution, help="IK branch (default 1)")
+    group.add_argument("--solution", type=int, choices=(1, 2), help=f"IK branch (default {d.solution})")
     group.add_argument("--cycles", metavar="N", help="whole gait cycles (default 1)")
 
 
 def gait_options(args: argparse.Namespace) -> dict[str, Any]:
     """The scenario parameters given by the options of :func:`add_gait_options` (those not given are absent)."""
-    params: dict[str, Any] = {"gait": args.gait, "solution": args.solution}
+    params: dict[str, Any] = {name: getattr(args, name) for name in ("gait", "solution") if getattr(args, name)}
     if args.duty_factor is not None:
         params["duty_factor"] = number(args.duty_factor, "duty factor")
     if args.phase_offsets is not None:

@@ -52,13 +52,12 @@ def add_physics_options(parser: argparse.ArgumentParser) -> None:
     group = parser.add_argument_group("physics (SI units)")
     group.add_argument(
         "--terrain",
-        default="flat",
         help="flat | slope:DEG | rough:MAX_HEIGHT_M[:SEED] | heightmap:FILE.csv|FILE.png[:MAX_M] (default flat)",
     )
     group.add_argument("--grid-spacing", metavar="M", help=f"heightfield grid spacing (default {DEFAULT_GRID_SPACING})")
     group.add_argument("--heading-deg", metavar="DEG", help="start heading; on a slope 0 walks uphill (default 0)")
     group.add_argument("--friction", metavar="MU", help="ground friction coefficient (default 1, the paper's)")
-    group.add_argument("--servo", default="coppeliasim", choices=SERVO_MODELS, help="servo model (default coppeliasim)")
+    group.add_argument("--servo", choices=SERVO_MODELS, help="servo model (default coppeliasim)")
     defaults = ", ".join(f"{dt:g} with {name}" for name, dt in DEFAULT_TIMESTEPS.items())
     group.add_argument("--timestep", metavar="S", help=f"physics step (default {defaults})")
     group.add_argument("--settle-time", metavar="S", help=f"standing before the gait (default {DEFAULT_SETTLE_TIME})")
@@ -66,7 +65,7 @@ def add_physics_options(parser: argparse.ArgumentParser) -> None:
 
 def physics_options(args: argparse.Namespace) -> dict[str, Any]:
     """The scenario parameters given by the options of :func:`add_physics_options`."""
-    params: dict[str, Any] = {"terrain": args.terrain, "servo": args.servo}
+    params: dict[str, Any] = {name: getattr(args, name) for name in ("terrain", "servo") if getattr(args, name)}
     for option in ("grid_spacing", "heading_deg", "friction", "timestep", "settle_time"):
         text = getattr(args, option)
         if text is not None:

@@ -1,0 +1,188 @@
+"""`hexgait sweep`, `results`, `study`, `reproduce`: parameter studies at scale."""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+from typing import Any
+
+from hexgait.cli.arguments import add_json_option, add_robot_option, number
+from hexgait.cli.gait import add_gait_options
+from hexgait.cli.output import emit_json
+from hexgait.cli.walk import add_physics_options, physics_options, walk_options
+from hexgait.errors import HexgaitError
+from hexgait.studies.grid import grid_points, load_study_file, parse_param
+from hexgait.studies.presets import STUDIES, run_study, study_named
+from hexgait.studies.report import reproduce
+from hexgait.studies.runner import BACKENDS, Execution, SweepSummary, make_points, run_sweep
+from hexgait.studies.store import EXPORT_FORMATS, ResultsStore
+
+
+def register(commands: argparse._SubParsersAction) -> None:
+    sweep = commands.add_parser("sweep", help="run a grid of walks in parallel into a results store")
+    sweep.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="NAME=VALUES",
+        help="a swept parameter: NAME=START:STOP:COUNT or NAME=A,B,C (repeat for a grid)",
+    )
+    sweep.add_argument("--study", metavar="FILE.toml", help="a study file with [grid] and [fixed] tables")
+    sweep.add_argument("--db", default="results.sqlite", metavar="FILE", help="results store (default results.sqlite)")
+    sweep.add_argument("--retry-failed", action="store_true", help="run again the points stored as failed")
+    _add_execution_options(sweep)
+    add_gait_options(sweep)
+    add_physics_options(sweep)
+    sweep.add_argument("--duration", metavar="S", help="measured time in seconds instead of --cycles")
+    add_robot_option(sweep)
+    add_json_option(sweep)
+    sweep.set_defaults(handler=run_sweep_command)
+
+    results = commands.add_parser("results", help="read a results store")
+    actions = results.add_subparsers(dest="action", required=True, metavar="ACTION")
+    export = actions.add_parser("export", help="write the rows as CSV or Parquet")
+    export.add_argument("--db", default="results.sqlite", metavar="FILE", help="results store (default results.sqlite)")
+    export.add_argument("--format", default="csv", choices=EXPORT_FORMATS, help="csv or parquet (default csv)")
+    export.add_argument("--output", required=True, metavar="FILE", help="where to write")
+    export.set_defaults(handler=run_export)
+
+    study = commands.add_parser("study", help="one of the paper's studies: " + ", ".join(STUDIES))
+    study.add_argument("name", choices=list(STUDIES), help="the study")
+    study.add_argument("--quick", action="store_true", help="a coarser grid, for a first look")
+    study.add_argument("--out", metavar="DIR", help="where the figure, table and store go (default out/NAME)")
+    _add_execution_options(study)
+    add_robot_option(study)
+    add_json_option(study)
+    study.set_defaults(handler=run_study_command)
+
+    again = commands.add_parser("reproduce", help="run all four studies and write REPORT.md against the paper")
+    again.add_argument("--quick", action="store_true", help="coarser grids (about a minute on 2 cores)")
+    again.add_argument("--out", default="out/reproduce", metavar="DIR", help="output folder (default out/reproduce)")
+    _add_execution_options(again)
+    add_robot_option(again)
+    again.set_defaults(handler=run_reproduce)
+
+    search = commands.add_parser("optimize", help="search the gait that minimises electrical cost of transport")
+    search.add_argument("--trials", default="40", metavar="N", help="trials to run (default 40)")
+    search.add_argument("--db", default="optimize.sqlite", metavar="FILE", help="store of the search and its walks")
+    search.add_argument("--seed", default="0", metavar="N", help="sampler seed (default 0)")
+    search.add_argument("--speed", metavar="V", help="body speed, m/s (default 0.01)")
+    add_physics_options(search)
+    add_robot_option(search)
+    add_json_option(search)
+    search.set_defaults(handler=run_optimize)
+
+
+def _add_execution_options(parser: argparse.ArgumentParser) -> None:
+    group = parser.add_argument_group("execution")
+    group.add_argument("--backend", default="local", choices=BACKENDS, help="local process pool or ray (default local)")
+    group.add_argument("--workers", metavar="N", help=f"parallel workers (default: every core, {os.cpu_count()})")
+    group.add_argument("--address", metavar="HOST:PORT", help="an existing Ray cluster (default: start a local one)")
+
+
+def _execution(args: argparse.Namespace, progress: bool = True) -> Execution:
+    workers = None
+    if args.workers is not None:
+        value = number(args.workers, "workers")
+        if value != int(value) or value < 1:
+            raise HexgaitError(f"workers {args.workers!r}: must be a whole number >= 1")
+        workers = int(value)
+    return Execution(args.backend, workers, args.address, progress)
+
+
+def run_sweep_command(args: argparse.Namespace) -> None:
+    grid: dict[str, list[Any]] = {}
+    fixed: dict[str, Any] = {}
+    if args.study:
+        grid, fixed = load_study_file(Path(args.study))
+    for text in args.param:
+        name, values = parse_param(text)
+        if name in grid:
+            raise HexgaitError(f"parameter {name} is swept twice; give it once")
+        grid[name] = values
+    if not grid:
+        raise HexgaitError("nothing to sweep: give --param NAME=VALUES or --study FILE.toml")
+    options = walk_options(args)
+    clash = sorted(set(options) & set(fixed))
+    if clash:
+        raise HexgaitError(f"parameter {clash[0]} is fixed both by an option and by the study file; give it once")
+    points = make_points(grid_points(grid, {**fixed, **options}), args.robot)
+    with ResultsStore(Path(args.db)) as store:
+        summary = run_sweep(points, store, _execution(args, progress=not args.json), args.retry_failed)
+    if args.json:
+        emit_json({**vars(summary), "throughput": summary.throughput, "db": args.db})
+        return
+    _print_summary(summary, args.db)
+
+
+def _print_summary(summary: SweepSummary, db: str) -> None:
+    print(
+        f"{summary.total} points: {summary.skipped} already in {db}, {summary.ran} run ({summary.failed} failed) in "
+        f"{summary.wall_time_s:.1f} s; {summary.simulated_s:.0f} simulated seconds, "
+        f"{summary.throughput:.1f} simulated seconds per wall second"
+    )
+
+
+def run_export(args: argparse.Namespace) -> None:
+    if not Path(args.db).is_file():
+        raise HexgaitError(f"results file {args.db!r} does not exist")
+    with ResultsStore(Path(args.db)) as store:
+        count = store.export(Path(args.output), args.format)
+    print(f"{count} rows written to {args.output}")
+
+
+def run_study_command(args: argparse.Namespace) -> None:
+    study = study_named(args.name)
+    out = Path(args.out or f"out/{study.name}")
+    with ResultsStore(out / "results.sqlite") as store:
+        run = run_study(study, store, out, args.quick, _execution(args, progress=not args.json), args.robot)
+    if args.json:
+        emit_json({"study": run.name, "findings": run.findings, "figure": str(run.figure), "table": str(run.table)})
+        return
+    for summary in run.sweeps:
+        _print_summary(summary, str(out / "results.sqlite"))
+    print(f"{study.title}: figure {run.figure}, table {run.table}")
+    for key, value in run.findings.items():
+        if key != "power_w":
+            print(f"  {key}: {value}")
+
+
+def run_optimize(args: argparse.Namespace) -> None:
+    from hexgait.studies.optimize import OBJECTIVE, optimize
+
+    conditions = physics_options(args)
+    if args.speed is not None:
+        conditions["speed"] = number(args.speed, "speed")
+    trials, seed = number(args.trials, "trials"), number(args.seed, "seed")
+    if trials != int(trials) or seed != int(seed):
+        raise HexgaitError("--trials and --seed must be whole numbers")
+    result = optimize(Path(args.db), int(trials), conditions, args.robot, int(seed))
+    document = {
+        "objective": OBJECTIVE,
+        "best": result.best,
+        "best_value": result.best_value,
+        "paper_choice_value": result.paper_value,
+        "improvement": result.improvement,
+        "trials": result.trials,
+    }
+    if args.json:
+        emit_json(document)
+        return
+    print(f"{result.trials} trials; best {OBJECTIVE} {result.best_value:.3f} with")
+    for name, value in result.best.items():
+        print(f"  {name} = {value:.4g}")
+    if result.paper_value is None:
+        print("  the paper's choice (h 62.5 mm, R 300 mm, step 25 mm, β 5/6, T 6 s) fell or failed here")
+    else:
+        verdict = "better" if result.improvement >= 0 else "worse"
+        print(
+            f"  the paper's choice gives {result.paper_value:.3f}: the best found is {abs(result.improvement):.1%} "
+            f"{verdict}"
+        )
+
+
+def run_reproduce(args: argparse.Namespace) -> None:
+    report, runs, elapsed = reproduce(Path(args.out), args.quick, _execution(args), args.robot)
+    walks = sum(len(run.rows) for run in runs)
+    print(f"{walks} walks in {elapsed:.0f} s; report written to {report}")

@@ -1,0 +1,214 @@
+"""Running a sweep: every point one walk, on a local process pool or a Ray cluster, into a results store.
+
+A point that raises fails its own row (``status = failed``, the message in ``error``), never the sweep. Points
+already in the store are skipped, so a sweep that was stopped — even by SIGKILL — resumes where it stopped. The
+results are the same whatever the backend and the number of workers: each point is a deterministic simulation,
+and only the wall-time columns differ.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import time
+import traceback
+from collections.abc import Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+from functools import lru_cache
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+from hexgait import __version__
+from hexgait.description import default_robot_path, load_robot
+from hexgait.errors import HexgaitError
+from hexgait.scenario import effective_parameters, walk_settings
+from hexgait.simulation import simulate_walk
+from hexgait.studies.progress import Progress
+from hexgait.studies.store import ResultsStore
+
+BACKENDS = ("local", "ray")
+_WORKER_RETRIES = 2  # times a point is resubmitted after the process running it died
+
+
+@dataclass(frozen=True)
+class Point:
+    """One scenario of a sweep: its key, the parameters as given, and the robot file."""
+
+    key: str
+    params: dict[str, Any]
+    robot: str
+
+
+def make_points(scenarios: Sequence[dict[str, Any]], robot: str | Path | None = None) -> list[Point]:
+    """Points for scenarios; each key hashes the effective parameters, the robot file's text and the version."""
+    robot_path = str(Path(robot) if robot is not None else default_robot_path())
+    try:
+        robot_text = Path(robot_path).read_text(encoding="utf-8")
+    except OSError:
+        raise HexgaitError(f"robot file {robot_path!r} does not exist") from None
+    load_robot(robot_path)  # a bad robot file is one error for the whole sweep, not one per point
+    robot_hash = hashlib.sha256(robot_text.encode()).hexdigest()
+    points = []
+    for params in scenarios:
+        effective = effective_parameters(params)  # refuses unknown parameters and bad values up front
+        identity = json.dumps({"params": effective, "robot": robot_hash, "version": __version__}, sort_keys=True)
+        points.append(Point(hashlib.sha256(identity.encode()).hexdigest()[:32], dict(params), robot_path))
+    return points
+
+
+def run_point(point: Point) -> dict[str, Any]:
+    """Simulate one point and return its results row; an error fails the row with its message."""
+    started = time.perf_counter()
+    row: dict[str, Any] = {"key": point.key, "hexgait_version": __version__}
+    try:
+        robot = _robot(point.robot)
+        row["robot"] = robot.name
+        row.update(effective_parameters(point.params))
+        result = simulate_walk(robot, walk_settings(point.params))
+        row.update(result.metrics.as_dict())
+        row["status"], row["error"] = "ok", None
+    except HexgaitError as exc:
+        row["status"], row["error"] = "failed", str(exc)
+    except Exception as exc:  # one point's failure, whatever it is, must not stop the sweep
+        row["status"] = "failed"
+        row["error"] = f"{type(exc).__name__}: {exc} ({traceback.extract_tb(exc.__traceback__)[-1].name})"
+    row["point_wall_time_s"] = time.perf_counter() - started
+    return row
+
+
+@lru_cache(maxsize=8)
+def _robot(path: str) -> Any:
+    return load_robot(path)
+
+
+@dataclass(frozen=True)
+class Execution:
+    """Where and how points run: ``local`` or ``ray``, how many workers (None: every core), a Ray cluster's
+    address (None: a local Ray), and whether to show progress."""
+
+    backend: str = "local"
+    workers: int | None = None
+    address: str | None = None
+    progress: bool = True
+
+
+@dataclass(frozen=True)
+class SweepSummary:
+    """What a sweep did: points in all, skipped (already stored), run, failed; wall and simulated seconds."""
+
+    total: int
+    skipped: int
+    ran: int
+    failed: int
+    wall_time_s: float
+    simulated_s: float
+
+    @property
+    def throughput(self) -> float:
+        """Simulated seconds per wall-clock second."""
+        return self.simulated_s / self.wall_time_s if self.wall_time_s > 0 else 0.0
+
+
+def run_sweep(
+    points: Sequence[Point],
+    store: ResultsStore,
+    execution: Execution | None = None,
+    retry_failed: bool = False,
+    label: str = "sweep",
+) -> SweepSummary:
+    """Run the points not yet stored (and, with ``retry_failed``, those that failed) and store their rows."""
+    execution = execution or Execution()
+    if execution.backend not in BACKENDS:
+        raise HexgaitError(f"backend {execution.backend!r} does not exist; available: {', '.join(BACKENDS)}")
+    workers = execution.workers or os.cpu_count() or 1
+    if workers < 1:
+        raise HexgaitError(f"workers {workers}: must be >= 1")
+    unique = list({p.key: p for p in points}.values())
+    done = store.keys("ok") | (set() if retry_failed else store.keys("failed"))
+    todo = [p for p in unique if p.key not in done]
+    started = time.perf_counter()
+    meter = Progress(len(todo), label, enabled=execution.progress)
+    failed, simulated = 0, 0.0
+    run = _run_ray if execution.backend == "ray" else _run_local
+    for row in run(todo, workers, execution.address):
+        store.write(row)
+        failed += row["status"] == "failed"
+        simulated += row.get("sim_time_s") or 0.0
+        meter.advance(row)
+    meter.close()
+    return SweepSummary(
+        len(unique), len(unique) - len(todo), len(todo), failed, time.perf_counter() - started, simulated
+    )
+
+
+def _run_local(points: Sequence[Point], workers: int, address: str | None) -> Iterator[dict[str, Any]]:
+    if address is not None:
+        raise HexgaitError("--address is for the ray backend; the local pool runs on this machine")
+    if workers == 1:
+        yield from (run_point(p) for p in points)
+        return
+    pending = list(points)
+    tries: dict[str, int] = {}
+    while pending:
+        with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
+            futures = {pool.submit(run_point, p): p for p in pending}
+            pending = []
+            try:
+                while futures:
+                    finished, _ = wait(futures, return_when=FIRST_COMPLETED)
+                    for future in finished:
+                        point = futures.pop(future)
+                        yield future.result()
+            except BrokenProcessPool:
+                # A worker died (killed, out of memory): the pool is gone; resubmit what it had not finished.
+                for unfinished in [point, *futures.values()]:
+                    tries[unfinished.key] = tries.get(unfinished.key, 0) + 1
+                    if tries[unfinished.key] > _WORKER_RETRIES:
+                        yield _worker_died(unfinished)
+                    else:
+                        pending.append(unfinished)
+
+
+def _worker_died(point: Point) -> dict[str, Any]:
+    return {
+        "key": point.key,
+        "hexgait_version": __version__,
+        **effective_parameters(point.params),
+        "status": "failed",
+        "error": f"the worker process running this point died {_WORKER_RETRIES + 1} times",
+        "point_wall_time_s": None,
+    }
+
+
+def _run_ray(points: Sequence[Point], workers: int, address: str | None) -> Iterator[dict[str, Any]]:
+    try:
+        import ray
+    except ImportError:
+        raise HexgaitError("the ray backend needs Ray: pip install 'hexgait[cluster]'") from None
+    started_here = not ray.is_initialized()
+    if started_here:
+        options: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False, "logging_level": "ERROR"}
+        if address is None:
+            options["num_cpus"] = workers
+        try:
+            ray.init(address=address, **options)
+        except ConnectionError as exc:
+            raise HexgaitError(f"cannot reach the Ray cluster at {address!r}: {exc}") from None
+    remote = ray.remote(num_cpus=1, max_retries=3, retry_exceptions=False)(run_point)  # retried if a worker dies
+    refs = {remote.remote(p): p for p in points}
+    try:
+        while refs:
+            ready, _ = ray.wait(list(refs), num_returns=1)
+            for ref in ready:
+                point = refs.pop(ref)
+                try:
+                    yield ray.get(ref)
+                except ray.exceptions.RayError as exc:  # the retries are spent
+                    yield {**_worker_died(point), "error": f"ray: {type(exc).__name__}: {exc}"}
+    finally:
+        if started_here:
+            ray.shutdown()

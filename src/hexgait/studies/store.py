@@ -1,0 +1,119 @@
+"""The results store: one SQLite file (WAL mode), one row per scenario, keyed by a hash of its parameters, the
+robot and the code version. One column per parameter (named as in `--param`) and one per metric (named as in
+`hexgait walk --json`), plus ``key``, ``status`` (ok or failed), ``error``, ``point_wall_time_s``,
+``hexgait_version`` and ``robot``. Every finished point is committed at once, so a sweep killed at any moment loses
+at most the points in flight."""
+
+from __future__ import annotations
+
+import sqlite3
+from dataclasses import fields
+from pathlib import Path
+from typing import Any
+
+from hexgait.errors import HexgaitError
+from hexgait.metrics import Metrics
+from hexgait.scenario import PARAMETERS
+
+_FIXED_COLUMNS = {
+    "key": "TEXT PRIMARY KEY",
+    "status": "TEXT NOT NULL",
+    "error": "TEXT",
+    "point_wall_time_s": "REAL",
+    "hexgait_version": "TEXT",
+    "robot": "TEXT",
+}
+EXPORT_FORMATS = ("csv", "parquet")
+_SQL_TYPES = {str: "TEXT", int: "INTEGER", float: "REAL"}
+# Column types from the schema, not from the first value seen (which may be NULL).
+_COLUMN_TYPES = {
+    **{name: _SQL_TYPES[parameter.kind] for name, parameter in PARAMETERS.items()},
+    **{f.name: "INTEGER" if f.type in ("bool", "int") else "REAL" for f in fields(Metrics)},
+}
+
+
+class ResultsStore:
+    """A results file, opened (and created if absent)."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            self._db = sqlite3.connect(self.path, timeout=30.0)
+            self._db.execute("PRAGMA journal_mode=WAL")
+            self._db.execute("PRAGMA synchronous=NORMAL")
+            columns = ", ".join(f'"{name}" {kind}' for name, kind in _FIXED_COLUMNS.items())
+            self._db.execute(f"CREATE TABLE IF NOT EXISTS results ({columns})")
+            self._db.commit()
+        except sqlite3.DatabaseError as exc:
+            raise HexgaitError(f"results file {str(self.path)!r} is not a usable SQLite database: {exc}") from None
+
+    def close(self) -> None:
+        self._db.close()
+
+    def __enter__(self) -> ResultsStore:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def keys(self, status: str | None = None) -> set[str]:
+        """Keys of the points stored (with the given status)."""
+        if status is None:
+            return {k for (k,) in self._db.execute("SELECT key FROM results")}
+        return {k for (k,) in self._db.execute("SELECT key FROM results WHERE status = ?", (status,))}
+
+    def write(self, row: dict[str, Any]) -> None:
+        """Store one point's row, replacing any earlier row with its key, and commit."""
+        self._add_columns(row)
+        names = list(row)
+        placeholders = ", ".join("?" for _ in names)
+        quoted = ", ".join(f'"{n}"' for n in names)
+        values = [int(v) if isinstance(v, bool) else v for v in row.values()]
+        self._db.execute(f"INSERT OR REPLACE INTO results ({quoted}) VALUES ({placeholders})", values)
+        self._db.commit()
+
+    def row(self, key: str) -> dict[str, Any] | None:
+        """The row stored under ``key``, if any."""
+        cursor = self._db.execute("SELECT * FROM results WHERE key = ?", (key,))
+        values = cursor.fetchone()
+        return None if values is None else dict(zip([d[0] for d in cursor.description], values, strict=True))
+
+    def rows(self) -> list[dict[str, Any]]:
+        """Every stored row, in key order."""
+        cursor = self._db.execute("SELECT * FROM results ORDER BY key")
+        names = [d[0] for d in cursor.description]
+        return [dict(zip(names, values, strict=True)) for values in cursor]
+
+    def dataframe(self) -> Any:
+        """The rows as a pandas DataFrame."""
+        import pandas as pd
+
+        return pd.read_sql_query("SELECT * FROM results ORDER BY key", self._db)
+
+    def export(self, path: Path, fmt: str) -> int:
+        """Write the rows as CSV or Parquet; returns how many."""
+        if fmt not in EXPORT_FORMATS:
+            raise HexgaitError(f"export format {fmt!r} does not exist; available: {', '.join(EXPORT_FORMATS)}")
+        frame = self.dataframe()
+        if fmt == "csv":
+            frame.to_csv(path, index=False)
+        else:
+            frame.to_parquet(path, index=False)
+        return len(frame)
+
+    def _add_columns(self, row: dict[str, Any]) -> None:
+        existing = {info[1] for info in self._db.execute("PRAGMA table_info(results)")}
+        for name in row:
+            if name not in existing:
+                kind = _COLUMN_TYPES.get(name, "TEXT")
+                self._db.execute(f'ALTER TABLE results ADD COLUMN "{name}" {kind}')
+
+
+def load_results(path: str | Path) -> Any:
+    """The results of a store as a pandas DataFrame, one row per point."""
+    path = Path(path)
+    if not path.is_file():
+        raise HexgaitError(f"results file {str(path)!r} does not exist")
+    with ResultsStore(path) as store:
+        return store.dataframe()
