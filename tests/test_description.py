@@ -58,7 +58,7 @@ def test_missing_key_and_broken_toml_and_absent_file(tmp_path):
 
 
 def test_a_leg_may_override_the_template(tmp_path):
-    text = default_robot_path().read_text().replace('name = "RR"\nmount', 'name = "RR"\ntibia = 0.2\nmount')
+    text = default_robot_path().read_text().replace('name = "RR"\n', 'name = "RR"\ntibia = 0.2\n')
     robot = hexgait.load_robot(_write(tmp_path, text))
     assert robot.legs[LEG_NAMES.index("RR")].tibia == 0.2
     assert robot.legs[LEG_NAMES.index("RM")].tibia == 0.14
@@ -72,3 +72,17 @@ def test_default_robot_reaches_the_papers_whole_study_range(robot, body_height, 
     parameters = GaitParameters(body_height=body_height, foot_radius=foot_radius, step_height=step_height)
     trajectory = GaitGenerator(robot, parameters).run(cycles=2)
     assert trajectory.stability_margin.min() > 0.0
+
+
+def test_servo_map_is_validated(tmp_path):
+    text = default_robot_path().read_text()
+    with pytest.raises(RobotDescriptionError, match=r"servo_ids: \[5\] used by more than one joint"):
+        hexgait.load_robot(_write(tmp_path, text.replace("servo_ids = [1, 2, 3, 4]", "servo_ids = [1, 2, 3, 5]")))
+    with pytest.raises(RobotDescriptionError, match=r"directions: femur = 2: must be 1 or -1"):
+        hexgait.load_robot(_write(tmp_path, text.replace("directions = [1, 1, 1, 1]", "directions = [1, 2, 1, 1]")))
+    with pytest.raises(RobotDescriptionError, match=r"zero_ticks: coxa = 5000: must lie within its tick limits"):
+        hexgait.load_robot(
+            _write(
+                tmp_path, text.replace("zero_ticks = [2048, 2048, 2048, 2048]", "zero_ticks = [5000, 2048, 2048, 2048]")
+            )
+        )

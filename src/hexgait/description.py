@@ -90,8 +90,12 @@ class LinkMassSection(_Section):
     tarsus: MassKg
 
 
+TickRange = tuple[int, int]
+
+
 class LegTemplateSection(_Section):
-    """What every leg has unless its own entry overrides it."""
+    """What every leg has unless its own entry overrides it. ``directions`` (+1 or -1), ``zero_ticks`` (the encoder
+    reading at q = 0) and ``tick_limits`` map each joint to its servo, coxa to tarsus (4096 ticks a turn)."""
 
     coxa: LengthM
     femur: LengthM
@@ -101,6 +105,26 @@ class LegTemplateSection(_Section):
     link_radius: LengthM
     link_mass: LinkMassSection
     joint_limits_deg: JointLimitsSection
+    directions: tuple[int, int, int, int]
+    zero_ticks: tuple[int, int, int, int]
+    tick_limits: tuple[TickRange, TickRange, TickRange, TickRange]
+
+    @model_validator(mode="after")
+    def _servo_mapping(self) -> LegTemplateSection:
+        _check_mapping(self.directions, self.zero_ticks, self.tick_limits)
+        return self
+
+
+def _check_mapping(
+    directions: tuple[int, ...], zero_ticks: tuple[int, ...], tick_limits: tuple[TickRange, ...]
+) -> None:
+    for joint, direction, zero, (low, high) in zip(JOINT_NAMES, directions, zero_ticks, tick_limits, strict=True):
+        if direction not in (1, -1):
+            raise ValueError(f"directions: {joint} = {direction}: must be 1 or -1")
+        if not 0 <= low < high <= 4095:
+            raise ValueError(f"tick_limits: {joint} = [{low}, {high}]: need 0 <= low < high <= 4095")
+        if not low <= zero <= high:
+            raise ValueError(f"zero_ticks: {joint} = {zero}: must lie within its tick limits [{low}, {high}]")
 
 
 class MountSection(_Section):
@@ -117,6 +141,7 @@ class LegSection(_Section):
 
     name: Literal["LF", "LM", "LR", "RF", "RM", "RR"]
     mount: MountSection
+    servo_ids: tuple[int, int, int, int]
     coxa: LengthM | None = None
     femur: LengthM | None = None
     tibia: LengthM | None = None
@@ -163,6 +188,17 @@ class RobotFile(_Section):
     legs: list[LegSection]
 
     @model_validator(mode="after")
+    def _unique_servo_ids(self) -> RobotFile:
+        ids = [i for leg in self.legs for i in leg.servo_ids]
+        bad = sorted({i for i in ids if not 0 <= i <= 252})
+        if bad:
+            raise ValueError(f"servo_ids: {bad[0]} is not a Dynamixel ID; use 0 to 252")
+        repeated = sorted({i for i in ids if ids.count(i) > 1})
+        if repeated:
+            raise ValueError(f"servo_ids: {repeated} used by more than one joint; every servo needs its own ID")
+        return self
+
+    @model_validator(mode="after")
     def _six_named_legs(self) -> RobotFile:
         names = [leg.name for leg in self.legs]
         missing = [n for n in LEG_NAMES if n not in names]
@@ -200,6 +236,10 @@ class Leg:
     link_radius: float
     link_mass: tuple[float, float, float, float]
     joint_limits: tuple[tuple[float, float], ...]
+    servo_ids: tuple[int, int, int, int]
+    directions: tuple[int, int, int, int]
+    zero_ticks: tuple[int, int, int, int]
+    tick_limits: tuple[tuple[int, int], ...]
 
     @property
     def lengths(self) -> tuple[float, float, float, float]:
@@ -346,6 +386,10 @@ def _resolve(parsed: RobotFile, source: Path) -> RobotDescription:
                 tarsus=entry.tarsus or template.tarsus,
                 foot_radius=template.foot_radius,
                 link_radius=template.link_radius,
+                servo_ids=entry.servo_ids,
+                directions=template.directions,
+                zero_ticks=template.zero_ticks,
+                tick_limits=template.tick_limits,
                 link_mass=tuple(getattr(masses, j) for j in JOINT_NAMES),
                 joint_limits=tuple(
                     (math.radians(getattr(limits, j)[0]), math.radians(getattr(limits, j)[1])) for j in JOINT_NAMES

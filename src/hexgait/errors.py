@@ -19,3 +19,8 @@ class JointLimitError(HexgaitError):
 
 class GaitError(HexgaitError):
     """Gait parameters that do not describe a valid gait."""
+
+
+class FaultError(Exception):
+    """A fault of the machine, not a mistake of the user (a bus that stopped answering, a servo alarm): the command
+    line prints `error: …` and exits with status 1."""

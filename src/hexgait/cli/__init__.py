@@ -5,11 +5,11 @@ from __future__ import annotations
 import sys
 
 from hexgait import __version__
-from hexgait.cli import gait, kinematics, robot, studies, walk
+from hexgait.cli import gait, hardware, kinematics, robot, studies, walk
 from hexgait.cli.arguments import Parser, protect_number_lists
-from hexgait.errors import HexgaitError
+from hexgait.errors import FaultError, HexgaitError
 
-_COMMANDS = (robot, kinematics, gait, walk, studies)
+_COMMANDS = (robot, kinematics, gait, walk, studies, hardware)
 
 
 def build_parser() -> Parser:
@@ -29,6 +29,9 @@ def main(argv: list[str] | None = None) -> int:
     except HexgaitError as exc:
         sys.stderr.write(f"error: {exc}\n")
         return 2
+    except FaultError as exc:
+        sys.stderr.write(f"error: {exc}\n")
+        return 1
     return 0
 
 

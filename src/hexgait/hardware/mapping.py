@@ -1,0 +1,59 @@
+"""Joint angles ↔ servo ticks, from the robot description: ticks = zero + direction · q · 4096 / 2π."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from hexgait.description import RobotDescription
+from hexgait.errors import HexgaitError
+from hexgait.model import JOINTS
+
+TICKS_PER_TURN = 4096
+TICKS_PER_RAD = TICKS_PER_TURN / (2 * math.pi)
+
+
+class TargetRefused(HexgaitError):  # noqa: N818 - it is a refusal, not a failure
+    """A target outside a servo's tick limits: refused before it is sent."""
+
+
+@dataclass(frozen=True, eq=False)
+class ServoMap:
+    """The 24 joints' servos, in :data:`hexgait.model.JOINTS` order: IDs, directions, zero ticks, tick limits."""
+
+    ids: np.ndarray
+    directions: np.ndarray
+    zero_ticks: np.ndarray
+    tick_limits: np.ndarray
+
+    @classmethod
+    def from_robot(cls, robot: RobotDescription) -> ServoMap:
+        return cls(
+            ids=np.array([i for leg in robot.legs for i in leg.servo_ids]),
+            directions=np.array([d for leg in robot.legs for d in leg.directions]),
+            zero_ticks=np.array([z for leg in robot.legs for z in leg.zero_ticks]),
+            tick_limits=np.array([t for leg in robot.legs for t in leg.tick_limits]),
+        )
+
+    def to_ticks(self, q: np.ndarray) -> np.ndarray:
+        """Goal ticks for joint angles of shape (..., 24) rad; any outside its tick limits is refused."""
+        ticks = self.zero_ticks + self.directions * np.rint(np.asarray(q) * TICKS_PER_RAD).astype(int)
+        outside = (ticks < self.tick_limits[:, 0]) | (ticks > self.tick_limits[:, 1])
+        if np.any(outside):
+            *_, joint = np.argwhere(outside)[0]
+            value = ticks.reshape(-1, 24)[np.argwhere(outside.reshape(-1, 24))[0][0], joint]
+            low, high = self.tick_limits[joint]
+            raise TargetRefused(
+                f"joint {JOINTS[joint]} (servo {self.ids[joint]}): target {value} ticks is outside its limits "
+                f"[{low}, {high}]; nothing was sent"
+            )
+        return ticks
+
+    def to_angles(self, ticks: np.ndarray) -> np.ndarray:
+        """Joint angles (rad) of servo readings in ticks, shape (..., 24)."""
+        return (np.asarray(ticks, dtype=float) - self.zero_ticks) * self.directions / TICKS_PER_RAD
+
+    def joint_of(self, servo_id: int) -> str:
+        return JOINTS[int(np.flatnonzero(self.ids == servo_id)[0])]
