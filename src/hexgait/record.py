@@ -20,13 +20,13 @@ from hexgait.model import JOINTS
 from hexgait.simulation import Recording, WalkResult
 
 
-def save_recording(result: WalkResult, path: Path, settings_summary: dict[str, Any]) -> None:
+def save_recording(result: WalkResult, path: Path, settings: dict[str, Any]) -> None:
     """Write the recording of ``result`` to ``path`` (.npz)."""
     arrays = {f.name: getattr(result.recording, f.name) for f in fields(Recording)}
     meta = {
         "hexgait_version": __version__,
         "timestep_s": result.scene.timestep,
-        "settings": settings_summary,
+        "settings": settings,
         "metrics": result.metrics.as_dict(),
         "units": {
             "t": "s",

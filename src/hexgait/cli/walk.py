@@ -48,7 +48,7 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 
 def add_physics_options(parser: argparse.ArgumentParser) -> None:
-    """Options of every command that builds the physics; read back by :func:`walk_settings`."""
+    """Options of every command that builds the physics; read back by :func:`physics_options`."""
     group = parser.add_argument_group("physics (SI units)")
     group.add_argument(
         "--terrain",
