@@ -86,3 +86,18 @@ def test_servo_map_is_validated(tmp_path):
                 tmp_path, text.replace("zero_ticks = [2048, 2048, 2048, 2048]", "zero_ticks = [5000, 2048, 2048, 2048]")
             )
         )
+
+
+def test_each_leg_may_have_its_own_servo_calibration(tmp_path):
+    text = (
+        default_robot_path()
+        .read_text()
+        .replace('name = "LM"\n', 'name = "LM"\nzero_ticks = [2000, 2100, 1990, 2050]\ndirections = [1, -1, -1, 1]\n')
+    )
+    robot = hexgait.load_robot(_write(tmp_path, text))
+    middle = robot.legs[LEG_NAMES.index("LM")]
+    assert middle.zero_ticks == (2000, 2100, 1990, 2050) and middle.directions == (1, -1, -1, 1)
+    assert robot.legs[LEG_NAMES.index("LF")].zero_ticks == (2048, 2048, 2048, 2048)
+    bad = text.replace("zero_ticks = [2000, 2100, 1990, 2050]", "zero_ticks = [2000, 2100, 1990, 4096]")
+    with pytest.raises(RobotDescriptionError, match=r"legs LM: zero_ticks: tarsus = 4096: must lie within"):
+        hexgait.load_robot(_write(tmp_path, bad))

@@ -137,7 +137,8 @@ class MountSection(_Section):
 
 
 class LegSection(_Section):
-    """One leg: its name and mount, and optionally its own lengths, masses or limits."""
+    """One leg: its name, mount and servo IDs, and optionally its own lengths, masses, limits or servo mapping
+    (each servo's zero offset is its own: measure it per leg)."""
 
     name: Literal["LF", "LM", "LR", "RF", "RM", "RR"]
     mount: MountSection
@@ -148,6 +149,9 @@ class LegSection(_Section):
     tarsus: LengthM | None = None
     link_mass: LinkMassSection | None = None
     joint_limits_deg: JointLimitsSection | None = None
+    directions: tuple[int, int, int, int] | None = None
+    zero_ticks: tuple[int, int, int, int] | None = None
+    tick_limits: tuple[TickRange, TickRange, TickRange, TickRange] | None = None
 
 
 class ServoSection(_Section):
@@ -371,6 +375,13 @@ def _resolve(parsed: RobotFile, source: Path) -> RobotDescription:
         entry = by_name[name]
         limits = entry.joint_limits_deg or template.joint_limits_deg
         masses = entry.link_mass or template.link_mass
+        directions = entry.directions or template.directions
+        zero_ticks = entry.zero_ticks or template.zero_ticks
+        tick_limits = entry.tick_limits or template.tick_limits
+        try:
+            _check_mapping(directions, zero_ticks, tick_limits)
+        except ValueError as exc:
+            raise RobotDescriptionError(f"{source}: legs {name}: {exc}") from None
         legs.append(
             Leg(
                 name=name,
@@ -387,9 +398,9 @@ def _resolve(parsed: RobotFile, source: Path) -> RobotDescription:
                 foot_radius=template.foot_radius,
                 link_radius=template.link_radius,
                 servo_ids=entry.servo_ids,
-                directions=template.directions,
-                zero_ticks=template.zero_ticks,
-                tick_limits=template.tick_limits,
+                directions=directions,
+                zero_ticks=zero_ticks,
+                tick_limits=tick_limits,
                 link_mass=tuple(getattr(masses, j) for j in JOINT_NAMES),
                 joint_limits=tuple(
                     (math.radians(getattr(limits, j)[0]), math.radians(getattr(limits, j)[1])) for j in JOINT_NAMES
@@ -403,22 +414,9 @@ def _resolve(parsed: RobotFile, source: Path) -> RobotDescription:
         provenance=parsed.provenance,
         body=Body(**parsed.body.model_dump()),
         servo=Servo(
-            model=servo.model,
-            mass=servo.mass,
-            size=servo.size,
-            torque_limit=servo.torque_limit,
+            **servo.model_dump(exclude={"speed_limit_rpm", "no_load_speed_rpm"}),
             speed_limit=servo.speed_limit_rpm * rpm,
-            kp=servo.kp,
-            ki=servo.ki,
-            kd=servo.kd,
-            gear_ratio=servo.gear_ratio,
-            voltage=servo.voltage,
-            stall_torque=servo.stall_torque,
-            stall_current=servo.stall_current,
             no_load_speed=servo.no_load_speed_rpm * rpm,
-            rotor_inertia=servo.rotor_inertia,
-            friction=servo.friction,
-            firmware_p_gain=servo.firmware_p_gain,
         ),
         legs=tuple(legs),
         source=source,
