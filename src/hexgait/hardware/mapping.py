@@ -42,8 +42,8 @@ class ServoMap:
         ticks = self.zero_ticks + self.directions * np.rint(np.asarray(q) * TICKS_PER_RAD).astype(int)
         outside = (ticks < self.tick_limits[:, 0]) | (ticks > self.tick_limits[:, 1])
         if np.any(outside):
-            *_, joint = np.argwhere(outside)[0]
-            value = ticks.reshape(-1, 24)[np.argwhere(outside.reshape(-1, 24))[0][0], joint]
+            first = tuple(np.argwhere(outside)[0])
+            joint, value = first[-1], ticks[first]
             low, high = self.tick_limits[joint]
             raise TargetRefused(
                 f"joint {JOINTS[joint]} (servo {self.ids[joint]}): target {value} ticks is outside its limits "

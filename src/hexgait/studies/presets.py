@@ -117,7 +117,7 @@ def _climbed(row: dict[str, Any]) -> bool:
 
 def _refine_slope(store: ResultsStore, robot: str | None, execution: Execution) -> list[tuple[SweepSummary, set[str]]]:
     """Bisect between the steepest slope climbed and the gentlest one failed, to SLOPE_RESOLUTION degrees."""
-    fixed = {k: v for k, v in SLOPE.fixed.items()}
+    fixed = dict(SLOPE.fixed)
     refined: list[tuple[SweepSummary, set[str]]] = []
     rows = [r for r in store.rows() if r.get("slope_deg") is not None and _matches(r, fixed)]
     climbed = sorted(r["slope_deg"] for r in rows if _climbed(r))
