@@ -12,7 +12,8 @@ With τ_j, ω_j the torque and speed of motor j sampled every physics step dt ov
   terrain normal; ``mean_speed_mps`` = d / T
 - ``peak_torque_nm``; ``torque_saturation_fraction``: share of motor samples at ≥ 99.9 % of the torque limit
 - ``min_stability_margin_m``: the smallest static margin of the measured centre of mass over the loaded feet
-  (normal force ≥ 3 % of the robot's weight), projected along gravity, sampled at each control tick
+  (normal force ≥ 3 % of the robot's weight), projected along gravity, sampled at each control tick; null when
+  at some tick no foot was loaded (there is no support polygon then), ``unsupported_ticks`` counting those ticks
 - ``fell``: the body touched the ground, or tilted more than 45° from the terrain normal
 - ``slipped``: a loaded foot slid more than 10 mm over one contact (``max_slip_m`` is the largest slide), or the
   whole robot slid: its body ended more than 20 mm + 25 % of the commanded travel away from where the commanded
@@ -61,7 +62,8 @@ class Metrics:
     mean_speed_mps: float
     peak_torque_nm: float
     torque_saturation_fraction: float
-    min_stability_margin_m: float
+    min_stability_margin_m: float | None
+    unsupported_ticks: int
     fell: bool
     slipped: bool
     max_slip_m: float
@@ -115,6 +117,7 @@ def compute_metrics(
 
     sim_time = total_steps * dt
     limit = robot.servo.torque_limit
+    margin, unsupported = _min_stability_margin(recording, steps_per_tick, LOAD_SHARE * weight)
     return Metrics(
         sum_rms_power_w=float(np.sqrt(np.mean(power**2, axis=0)).sum()),
         energy_j=energy,
@@ -128,7 +131,8 @@ def compute_metrics(
         mean_speed_mps=distance / window,
         peak_torque_nm=float(np.abs(recording.tau).max()),
         torque_saturation_fraction=float(np.mean(np.abs(recording.tau) >= 0.999 * limit)),
-        min_stability_margin_m=_min_stability_margin(recording, steps_per_tick, LOAD_SHARE * weight),
+        min_stability_margin_m=margin,
+        unsupported_ticks=unsupported,
         fell=_fell(recording, normal),
         slipped=foot_slide > SLIP_LIMIT or body_slid,
         max_slip_m=foot_slide,
@@ -167,13 +171,15 @@ def _heading_change(start: np.ndarray, end: np.ndarray, normal: np.ndarray) -> f
     return math.atan2(float(normal @ np.cross(a, b)), float(a @ b))
 
 
-def _min_stability_margin(recording: Recording, steps_per_tick: int, load: float) -> float:
+def _min_stability_margin(recording: Recording, steps_per_tick: int, load: float) -> tuple[float | None, int]:
+    """(smallest margin over the control ticks or None, number of ticks with no loaded foot)."""
     ticks = range(steps_per_tick - 1, len(recording.t), steps_per_tick)
     margins = [
         stability_margin(recording.com[i, :2], recording.foot_pos[i, recording.foot_force[i] >= load, :2])
         for i in ticks
     ]
-    return float(min(margins)) if margins else math.nan
+    unsupported = sum(m == -math.inf for m in margins)
+    return (None if unsupported or not margins else float(min(margins))), unsupported
 
 
 def _fell(recording: Recording, normal: np.ndarray) -> bool:

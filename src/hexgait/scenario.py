@@ -31,6 +31,7 @@ servo          —      coppeliasim           coppeliasim or mx106
 timestep       s      per servo model       physics step
 cycles         —      1                     measured gait cycles
 duration       s      —                     measured time instead of cycles
+warmup_cycles  —      0                     gait cycles walked before measuring (0: the paper's protocol)
 settle_time    s      1                     standing before the gait
 =============  =====  ====================  =============================================================
 """
@@ -85,6 +86,7 @@ PARAMETERS: dict[str, Parameter] = {
     "timestep": Parameter(float, "physics step, s"),
     "cycles": Parameter(int, "measured gait cycles"),
     "duration": Parameter(float, "measured time, s"),
+    "warmup_cycles": Parameter(int, "gait cycles walked before measuring"),
     "settle_time": Parameter(float, "settling time, s"),
 }
 
@@ -146,6 +148,8 @@ def walk_settings(params: Mapping[str, Any]) -> WalkSettings:
         raise HexgaitError(f"duration {p['duration']} s: must be > 0")
     if "cycles" in p and p["cycles"] < 1:
         raise HexgaitError(f"cycles {p['cycles']}: must be a whole number >= 1")
+    if p.get("warmup_cycles", 0) < 0:
+        raise HexgaitError(f"warm-up cycles {p['warmup_cycles']}: must be a whole number >= 0")
     if p.get("settle_time", 0.0) < 0:
         raise HexgaitError(f"settle time {p['settle_time']} s: must be >= 0")
     return WalkSettings(
@@ -156,6 +160,7 @@ def walk_settings(params: Mapping[str, Any]) -> WalkSettings:
         timestep=p.get("timestep"),
         cycles=p.get("cycles", 1),
         duration=p.get("duration"),
+        warmup_cycles=p.get("warmup_cycles", 0),
         heading=math.radians(p.get("heading_deg", 0.0)),
         settle_time=p.get("settle_time", DEFAULT_SETTLE_TIME),
     )
@@ -185,6 +190,7 @@ def effective_parameters(params: Mapping[str, Any]) -> dict[str, Any]:
         "timestep": settings.physics_timestep,
         "cycles": settings.cycles if settings.duration is None else None,
         "duration": settings.duration,
+        "warmup_cycles": settings.warmup_cycles,
         "settle_time": settings.settle_time,
     }
     for name in ("phase_offsets", "slope_deg", "rough_height", "seed"):

@@ -1,7 +1,9 @@
 """The physics walk: the fixed gait of the paper's Fig. 7 driving the MuJoCo model.
 
 Initialisation places the robot in its standing stance with the feet just above the ground at their home
-positions, holds the stance while it settles, then runs the main loop for whole gait cycles or a duration. The gait
+positions, holds the stance while it settles, walks ``warmup_cycles`` unmeasured gait cycles (none by default, the
+paper's protocol: its measured cycle is the entry from the standing stance), then runs the measured main loop for
+whole gait cycles or a duration. The gait
 is open loop, so the targets of every control tick are known before the physics starts; MuJoCo's ``rollout`` then
 steps the physics one chunk (a gait cycle) per call, holding each tick's joint targets for its physics steps, with
 the servo loops running inside MuJoCo. Between chunks the state is checked: a simulation that diverges raises
@@ -52,6 +54,7 @@ class WalkSettings:
     timestep        s       per servo model     physics step; None: 0.25 ms coppeliasim, 2 ms mx106
     cycles          —       1                   gait cycles measured (ignored if duration is set)
     duration        s       None                measured time instead of whole cycles
+    warmup_cycles   —       0                   gait cycles walked before the measured window
     heading         rad     0.0                 start heading; on a slope 0 faces uphill
     settle_time     s       1.0                 standing time before the gait starts
     ==============  ======  ==================  ====================================================
@@ -64,6 +67,7 @@ class WalkSettings:
     timestep: float | None = None
     cycles: int = 1
     duration: float | None = None
+    warmup_cycles: int = 0
     heading: float = 0.0
     settle_time: float = DEFAULT_SETTLE_TIME
 
@@ -81,6 +85,11 @@ class WalkSettings:
         if self.duration is None:
             return self.cycles * self.gait.ticks_per_cycle
         return _whole_ticks(self.duration * rate, f"duration {self.duration:g} s × rate {rate:g} Hz")
+
+    @property
+    def warmup_ticks(self) -> int:
+        """Control ticks walked before the measured window."""
+        return self.warmup_cycles * self.gait.ticks_per_cycle
 
     @property
     def settle_ticks(self) -> int:
@@ -102,7 +111,7 @@ class Recording:
     """The time series of a walk at the physics rate, measured window only. Shapes: n physics steps.
 
     Attributes:
-        t: time since the gait started, (n,), s.
+        t: time since the gait started (the warm-up cycles included), (n,), s.
         q, omega, tau, q_target: joint angle (rad), speed (rad/s), torque (N·m), target (rad), (n, 24).
         power: mechanical power τ ω of each motor, (n, 24), W.
         body_pos: body frame origin in the world, (n, 3), m; body_quat: its orientation (w, x, y, z), (n, 4).
@@ -156,11 +165,15 @@ def simulate_walk(
     settings = settings or WalkSettings()
     gait = settings.gait
     walk_ticks, settle_ticks, steps = settings.walk_ticks, settings.settle_ticks, settings.steps_per_tick
+    warmup_ticks = settings.warmup_ticks
     if walk_ticks < 1:
         raise HexgaitError("a walk needs at least one control tick: raise --cycles or --duration")
+    if settings.warmup_cycles < 0:
+        raise HexgaitError(f"warm-up cycles {settings.warmup_cycles}: must be a whole number >= 0")
     generator = GaitGenerator(robot, gait)
     stance = generator.standing_stance()
-    samples = [generator.step() for _ in range(walk_ticks)]  # refuses unreachable targets before simulating
+    # refuses unreachable targets before simulating
+    samples = [generator.step() for _ in range(warmup_ticks + walk_ticks)]
     targets = np.concatenate([np.repeat(stance.q.reshape(1, 24), settle_ticks, 0), [s.q.ravel() for s in samples]])
     planned = np.concatenate([np.ones((settle_ticks, 6), bool), [s.contact for s in samples]])
 
@@ -190,10 +203,11 @@ def simulate_walk(
             progress(min(1.0, (first + len(chunk)) / total_ticks))
     wall = time.perf_counter() - started
 
-    window = slice(settle_ticks * steps, None)
+    window = slice((settle_ticks + warmup_ticks) * steps, None)
     sensordata_all = np.concatenate(sensordata)[window]
     recording = _recording(
         scene,
+        warmup_ticks * steps,
         sensordata_all,
         np.concatenate(qpos)[window],
         np.repeat(targets, steps, axis=0)[window],
@@ -283,8 +297,10 @@ def _check_divergence(
 
 
 def _recording(
-    scene: Scene, sensordata: np.ndarray, qpos: np.ndarray, q_target: np.ndarray, planned: np.ndarray
+    scene: Scene, first_step: int, sensordata: np.ndarray, qpos: np.ndarray, q_target: np.ndarray, planned: np.ndarray
 ) -> Recording:
+    """The measured window's recording; ``first_step`` is the number of gait steps before it (the warm-up)."""
+
     def stack(prefix: str, names: tuple[str, ...]) -> np.ndarray:
         return np.stack([scene.sensor(sensordata, f"{prefix}_{name}") for name in names], axis=1)
 
@@ -292,7 +308,7 @@ def _recording(
     omega = stack("omega", JOINTS)[..., 0]
     steps = len(sensordata)
     return Recording(
-        t=np.arange(1, steps + 1) * scene.timestep,
+        t=np.arange(first_step + 1, first_step + steps + 1) * scene.timestep,
         q=stack("q", JOINTS)[..., 0],
         omega=omega,
         tau=tau,

@@ -73,7 +73,7 @@ def render_video(
                 mujoco.mj_forward(model, data)
                 renderer.update_scene(data, camera=camera)
                 writer.append_data(np.asarray(renderer.render()))
-                if progress is not None and count % 30 == 0:
+                if progress is not None and (count % 30 == 0 or count == len(frames)):
                     progress(count / len(frames))
     finally:
         renderer.close()

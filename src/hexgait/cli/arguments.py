@@ -50,6 +50,14 @@ def number(text: str, what: str) -> float:
     return numbers(text, 1, what)[0]
 
 
+def whole_number(text: str, what: str, low: int = 0) -> int:
+    """Parse a whole number >= ``low`` ("3" or "3.0"; not "2.5")."""
+    value = number(text, what)
+    if value != int(value) or value < low:
+        raise HexgaitError(f"{what} {text.strip()!r}: must be a whole number >= {low}")
+    return int(value)
+
+
 def add_robot_option(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--robot",

@@ -107,11 +107,13 @@ def trajectory_summary(trajectory: GaitTrajectory) -> dict[str, Any]:
 def run(args: argparse.Namespace) -> None:
     robot = load_robot(args.robot)
     parameters = gait_parameters(gait_options(args))
-    trajectory = GaitGenerator(robot, parameters).run(cycles(args))
+    generator = GaitGenerator(robot, parameters)
+    trajectory = generator.run(cycles(args))
     if args.plot:
         from hexgait.plots.gait import plot_gait  # matplotlib only when a plot is asked for
 
-        plot_gait(trajectory, Path(args.plot))
+        # the entry from the standing stance and at least one steady cycle, whose foot paths the figure shows
+        plot_gait(trajectory if cycles(args) >= 2 else generator.run(2), Path(args.plot))
     if args.json:
         emit_json(trajectory_summary(trajectory))
         return

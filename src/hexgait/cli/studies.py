@@ -7,16 +7,24 @@ import os
 from pathlib import Path
 from typing import Any
 
-from hexgait.cli.arguments import add_json_option, add_robot_option, number
+from hexgait.cli.arguments import add_json_option, add_robot_option, number, whole_number
 from hexgait.cli.gait import add_gait_options
 from hexgait.cli.output import emit_json
-from hexgait.cli.walk import add_physics_options, physics_options, walk_options
+from hexgait.cli.walk import (
+    add_measurement_options,
+    add_physics_options,
+    measurement_options,
+    physics_options,
+    walk_options,
+)
 from hexgait.errors import HexgaitError
 from hexgait.studies.grid import grid_points, load_study_file, parse_param
-from hexgait.studies.presets import STUDIES, run_study, study_named
-from hexgait.studies.report import reproduce
+from hexgait.studies.optimize import DEFAULT_WARMUP_CYCLES
+from hexgait.studies.registry import STUDIES, study_named
+from hexgait.studies.report import reproduce, timing_line
 from hexgait.studies.runner import BACKENDS, Execution, SweepSummary, make_points, run_sweep
 from hexgait.studies.store import EXPORT_FORMATS, ResultsStore
+from hexgait.studies.study import run_study
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -34,7 +42,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     _add_execution_options(sweep)
     add_gait_options(sweep)
     add_physics_options(sweep)
-    sweep.add_argument("--duration", metavar="S", help="measured time in seconds instead of --cycles")
+    add_measurement_options(sweep)
     add_robot_option(sweep)
     add_json_option(sweep)
     sweep.set_defaults(handler=run_sweep_command)
@@ -51,6 +59,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     study.add_argument("name", choices=list(STUDIES), help="the study")
     study.add_argument("--quick", action="store_true", help="a coarser grid, for a first look")
     study.add_argument("--out", metavar="DIR", help="where the figure, table and store go (default out/NAME)")
+    add_measurement_options(study, duration=False)
     _add_execution_options(study)
     add_robot_option(study)
     add_json_option(study)
@@ -59,6 +68,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     again = commands.add_parser("reproduce", help="run all four studies and write REPORT.md against the paper")
     again.add_argument("--quick", action="store_true", help="coarser grids (about a minute on 2 cores)")
     again.add_argument("--out", default="out/reproduce", metavar="DIR", help="output folder (default out/reproduce)")
+    add_measurement_options(again, duration=False)
     _add_execution_options(again)
     add_robot_option(again)
     again.set_defaults(handler=run_reproduce)
@@ -69,6 +79,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     search.add_argument("--seed", default="0", metavar="N", help="sampler seed (default 0)")
     search.add_argument("--speed", metavar="V", help="body speed, m/s (default 0.01)")
     add_physics_options(search)
+    add_measurement_options(search, duration=False, warmup_default=DEFAULT_WARMUP_CYCLES)
     add_robot_option(search)
     add_json_option(search)
     search.set_defaults(handler=run_optimize)
@@ -117,10 +128,13 @@ def run_sweep_command(args: argparse.Namespace) -> None:
 
 
 def _print_summary(summary: SweepSummary, db: str) -> None:
+    stale = f"; {summary.stale} stored rows were stale (computed by other code) and were run again" * bool(
+        summary.stale
+    )
     print(
         f"{summary.total} points: {summary.skipped} already in {db}, {summary.ran} run ({summary.failed} failed) in "
         f"{summary.wall_time_s:.1f} s; {summary.simulated_s:.0f} simulated seconds, "
-        f"{summary.throughput:.1f} simulated seconds per wall second"
+        f"{summary.throughput:.1f} simulated seconds per wall second{stale}"
     )
 
 
@@ -135,54 +149,64 @@ def run_export(args: argparse.Namespace) -> None:
 def run_study_command(args: argparse.Namespace) -> None:
     study = study_named(args.name)
     out = Path(args.out or f"out/{study.name}")
+    overrides = measurement_options(args)
     with ResultsStore(out / "results.sqlite") as store:
-        run = run_study(study, store, out, args.quick, _execution(args, progress=not args.json), args.robot)
+        run = run_study(study, store, out, args.quick, _execution(args, progress=not args.json), args.robot, overrides)
     if args.json:
         emit_json({"study": run.name, "findings": run.findings, "figure": str(run.figure), "table": str(run.table)})
         return
-    for summary in run.sweeps:
-        _print_summary(summary, str(out / "results.sqlite"))
+    _print_summary(SweepSummary.combine(run.sweeps), str(out / "results.sqlite"))
     print(f"{study.title}: figure {run.figure}, table {run.table}")
     for key, value in run.findings.items():
-        if key != "power_w":
+        if key not in ("power_w", "collisions"):
             print(f"  {key}: {value}")
 
 
 def run_optimize(args: argparse.Namespace) -> None:
     from hexgait.studies.optimize import OBJECTIVE, optimize
 
-    conditions = physics_options(args)
+    conditions = {**physics_options(args), **measurement_options(args)}
     if args.speed is not None:
         conditions["speed"] = number(args.speed, "speed")
-    trials, seed = number(args.trials, "trials"), number(args.seed, "seed")
-    if trials != int(trials) or seed != int(seed):
-        raise HexgaitError("--trials and --seed must be whole numbers")
-    result = optimize(Path(args.db), int(trials), conditions, args.robot, int(seed))
+    trials = whole_number(args.trials, "trials", 1)
+    seed = whole_number(args.seed, "seed", 0)
+    if not args.json:
+        print(f"search stored in {args.db}", flush=True)
+    result = optimize(Path(args.db), trials, conditions, args.robot, seed, Execution(workers=1, progress=not args.json))
     document = {
         "objective": OBJECTIVE,
         "best": result.best,
         "best_value": result.best_value,
         "paper_choice_value": result.paper_value,
         "improvement": result.improvement,
+        "numerical_uncertainty": result.uncertainty,
+        "significant": result.significant,
         "trials": result.trials,
+        "study_name": result.study_name,
+        "db": args.db,
     }
     if args.json:
         emit_json(document)
         return
-    print(f"{result.trials} trials; best {OBJECTIVE} {result.best_value:.3f} with")
+    print(f"search {result.study_name}: {result.trials} trials; best {OBJECTIVE} {result.best_value:.3f} with")
     for name, value in result.best.items():
         print(f"  {name} = {value:.4g}")
-    if result.paper_value is None:
+    if result.paper_value is None or result.improvement is None or result.uncertainty is None:
         print("  the paper's choice (h 62.5 mm, R 300 mm, step 25 mm, β 5/6, T 6 s) fell or failed here")
-    else:
-        verdict = "better" if result.improvement >= 0 else "worse"
-        print(
-            f"  the paper's choice gives {result.paper_value:.3f}: the best found is {abs(result.improvement):.1%} "
-            f"{verdict}"
-        )
+        return
+    print(
+        f"  the paper's choice gives {result.paper_value:.3f}; "
+        f"numerical error of the difference ±{result.uncertainty:.3f}"
+    )
+    if not result.significant:
+        print("  no significant difference: the two differ by less than their numerical error")
+        return
+    verdict = "better" if result.improvement >= 0 else "worse"
+    print(f"  the best found is {abs(result.improvement):.1%} {verdict} than the paper's choice")
 
 
 def run_reproduce(args: argparse.Namespace) -> None:
-    report, runs, elapsed = reproduce(Path(args.out), args.quick, _execution(args), args.robot)
-    walks = sum(len(run.rows) for run in runs)
-    print(f"{walks} walks in {elapsed:.0f} s; report written to {report}")
+    result = reproduce(Path(args.out), args.quick, _execution(args), args.robot, measurement_options(args))
+    walks = sum(s.total for s in result.sweeps)
+    print(f"{walks} walks; report written to {result.report}")
+    print(timing_line(result.sweeps, result.elapsed_s))

@@ -5,10 +5,11 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from hexgait.cli.arguments import add_json_option, add_robot_option, number
+from hexgait.cli.arguments import add_json_option, add_robot_option, number, whole_number
 from hexgait.cli.gait import add_gait_options, gait_options
 from hexgait.cli.output import emit_json
 from hexgait.description import load_robot
@@ -31,7 +32,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     walk = commands.add_parser("walk", help="simulate the gait in MuJoCo and measure it")
     add_gait_options(walk)
     add_physics_options(walk)
-    walk.add_argument("--duration", metavar="S", help="measured time in seconds instead of --cycles")
+    add_measurement_options(walk)
     walk.add_argument("--record", metavar="FILE.npz", help="save the time series (see docs/physics.md)")
     walk.add_argument("--video", metavar="FILE.mp4", help="render the walk off-screen, camera following the robot")
     walk.add_argument("--plot", metavar="PNG", help="plot power, torques and the body path")
@@ -63,6 +64,33 @@ def add_physics_options(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--settle-time", metavar="S", help=f"standing before the gait (default {DEFAULT_SETTLE_TIME})")
 
 
+def add_measurement_options(parser: argparse.ArgumentParser, duration: bool = True, warmup_default: int = 0) -> None:
+    """The measured window: warm-up cycles before it and, optionally, its duration; read by
+    :func:`measurement_options`."""
+    group = parser.add_argument_group("measured window")
+    protocol = " (the paper's protocol: the measured cycle is the entry from the standing stance)" * (
+        warmup_default == 0
+    )
+    group.add_argument(
+        "--warmup-cycles",
+        metavar="N",
+        default=None if warmup_default == 0 else str(warmup_default),
+        help=f"gait cycles walked before measuring (default {warmup_default}{protocol})",
+    )
+    if duration:
+        group.add_argument("--duration", metavar="S", help="measured time in seconds instead of --cycles")
+
+
+def measurement_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The scenario parameters given by the options of :func:`add_measurement_options`."""
+    params: dict[str, Any] = {}
+    if args.warmup_cycles is not None:
+        params["warmup_cycles"] = whole_number(args.warmup_cycles, "warm-up cycles")
+    if getattr(args, "duration", None) is not None:
+        params["duration"] = number(args.duration, "duration")
+    return params
+
+
 def physics_options(args: argparse.Namespace) -> dict[str, Any]:
     """The scenario parameters given by the options of :func:`add_physics_options`."""
     params: dict[str, Any] = {name: getattr(args, name) for name in ("terrain", "servo") if getattr(args, name)}
@@ -75,10 +103,7 @@ def physics_options(args: argparse.Namespace) -> dict[str, Any]:
 
 def walk_options(args: argparse.Namespace) -> dict[str, Any]:
     """The scenario parameters given by every option of `hexgait walk`."""
-    params = {**gait_options(args), **physics_options(args)}
-    if args.duration is not None:
-        params["duration"] = number(args.duration, "duration")
-    return params
+    return {**gait_options(args), **physics_options(args), **measurement_options(args)}
 
 
 def run_walk(args: argparse.Namespace) -> None:
@@ -106,9 +131,9 @@ def run_walk(args: argparse.Namespace) -> None:
     if args.video:
         from hexgait.video import render_video
 
-        frames = render_video(result, Path(args.video), progress=_progress("rendering"))
+        frames = render_video(result, Path(args.video), progress=_progress("rendering", off_terminal=True))
     if args.json:
-        emit_json(result.metrics.as_dict())
+        emit_json({**result.metrics.as_dict(), "warmup_cycles": settings.warmup_cycles})
     else:
         print_metrics(result)
         for option, what in ((args.record, "recording"), (args.plot, "plot")):
@@ -153,7 +178,13 @@ def print_metrics(result: WalkResult) -> None:
         f"  peak torque              {m.peak_torque_nm:9.3f} N·m saturated {m.torque_saturation_fraction:.1%} "
         "of samples"
     )
-    print(f"  min stability margin     {m.min_stability_margin_m * 1000:9.1f} mm")
+    if m.min_stability_margin_m is None:
+        ticks = round(m.measured_time_s * s.gait.rate)
+        print(
+            f"  min stability margin           n/a    (no foot carried load at {m.unsupported_ticks} of {ticks} ticks)"
+        )
+    else:
+        print(f"  min stability margin     {m.min_stability_margin_m * 1000:9.1f} mm")
     print(
         f"  fell {m.fell}, slipped {m.slipped} (largest slide {m.max_slip_m * 1000:.1f} mm), "
         f"self-collisions {m.collisions}"
@@ -164,14 +195,20 @@ def print_metrics(result: WalkResult) -> None:
     )
 
 
-def _progress(what: str) -> Any:
-    if not sys.stderr.isatty():
+def _progress(what: str, off_terminal: bool = False) -> Callable[[float], None] | None:
+    """A progress display on standard error: a line redrawn in place on a terminal, else (with ``off_terminal``) a
+    line every 10 %; both end their line when the work is done."""
+    terminal = sys.stderr.isatty()
+    if not (terminal or off_terminal):
         return None
+    shown = [-1]  # the last tenth printed, off a terminal
 
     def show(fraction: float) -> None:
-        sys.stderr.write(f"\r{what} {fraction:6.1%}")
-        if fraction >= 1.0:
-            sys.stderr.write("\r" + " " * (len(what) + 8) + "\r")
+        if terminal:
+            sys.stderr.write(f"\r{what} {fraction:6.1%}" + ("\n" if fraction >= 1.0 else ""))
+        elif int(fraction * 10) > shown[0]:
+            shown[0] = int(fraction * 10)
+            sys.stderr.write(f"{what}: {fraction:.0%}\n")
         sys.stderr.flush()
 
     return show

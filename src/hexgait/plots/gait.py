@@ -15,8 +15,16 @@ from hexgait.gait import GaitTrajectory
 
 
 def plot_gait(trajectory: GaitTrajectory, path: Path) -> None:
-    """Write a PNG: gait diagram, side view of each foot path, top view of all feet."""
+    """Write a PNG: gait diagram, side view of each foot path, top view of all feet.
+
+    The foot paths are those of the trajectory's last cycle, a steady one: the first cycle is the entry from the
+    standing stance, whose strokes are longer. ``trajectory`` must hold at least two cycles.
+    """
     p = trajectory.parameters
+    cycle = p.ticks_per_cycle
+    if len(trajectory.t) < 2 * cycle:
+        raise ValueError(f"plot_gait needs two gait cycles ({2 * cycle} ticks), got {len(trajectory.t)}")
+    steady = slice(len(trajectory.t) - cycle, None)
     figure, (diagram, side, top) = plt.subplots(1, 3, figsize=(16, 5), gridspec_kw={"width_ratios": [1.3, 1, 1]})
     figure.suptitle(
         f"{p.pattern.name} gait: β = {p.pattern.duty_factor:.3f}, T = {p.cycle_time:g} s, "
@@ -32,18 +40,19 @@ def plot_gait(trajectory: GaitTrajectory, path: Path) -> None:
     diagram.set_title("gait diagram (dark: support phase)")
     diagram.set_xlim(trajectory.t[0], trajectory.t[-1] + dt)
 
-    relative = trajectory.feet_body - trajectory.home
+    feet = trajectory.feet_body[steady]
+    relative = feet - trajectory.home
     for row, leg in enumerate(LEG_NAMES):
-        height = trajectory.feet_body[:, row, 2] + p.body_height
+        height = feet[:, row, 2] + p.body_height
         side.plot(relative[:, row, 0] * 1000, height * 1000, label=leg)
     side.set_xlabel("x from home (mm)")
     side.set_ylabel("foot height above ground (mm)")
-    side.set_title("foot paths, side view (Fig. 3)")
+    side.set_title("foot paths of a steady cycle, side view (Fig. 3)")
     side.set_aspect("equal", adjustable="datalim")
     side.legend(fontsize="small")
 
     for row, leg in enumerate(LEG_NAMES):
-        path_xy = trajectory.feet_body[:, row, :2] * 1000
+        path_xy = feet[:, row, :2] * 1000
         top.plot(path_xy[:, 0], path_xy[:, 1], lw=1.5)
         top.annotate(leg, trajectory.home[row, :2] * 1000, textcoords="offset points", xytext=(4, 4))
     circle = np.linspace(0, 2 * np.pi, 200)

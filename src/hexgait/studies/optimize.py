@@ -1,22 +1,37 @@
 """Energy-optimal gait search: Optuna's TPE sampler over body height, foot radius, step height, duty factor and
-cycle time, minimising the electrical cost of transport at a given speed and terrain, subject to not falling.
+cycle time, minimising the electrical cost of transport at given conditions (speed, terrain, servo model, …),
+subject to not falling.
 
-The search is stored in the same SQLite file as the results (Optuna's own tables beside ``results``), so it can be
-stopped and continued; every walk it tries is also a row of the results store. Cycle time and duty factor are
-searched on whole control ticks — the cycle a multiple of six ticks so the wave gait's lift-offs fall on ticks —
-because the gait refuses anything else.
+A search is identified by everything that defines its objective: the conditions with every default filled in
+(speed, terrain, servo model, friction, timestep, measured window …), the robot file, the search space, the
+objective and the source fingerprint. Running `optimize` again under identical conditions continues that search;
+under any other conditions it is a separate search in the same file. The search lives in the same SQLite file as
+the results (Optuna's own tables beside ``results``), and every walk it tries is a row of the results store.
+
+Cycle time and duty factor are searched on whole control ticks — the cycle a multiple of six ticks so the wave
+gait's lift-offs fall on ticks — because the gait refuses anything else. The best is compared with the paper's
+choice under the same conditions, and called better only when the difference exceeds the objective's numerical
+error at both points (:mod:`hexgait.studies.numerics`).
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from hexgait.description import default_robot_path
 from hexgait.errors import HexgaitError
-from hexgait.studies.runner import make_points, run_point
+from hexgait.fingerprint import source_fingerprint
+from hexgait.scenario import effective_parameters
+from hexgait.studies.numerics import NumericalError, numerical_errors
+from hexgait.studies.progress import Progress
+from hexgait.studies.runner import Execution, SweepSummary
 from hexgait.studies.store import ResultsStore
+from hexgait.studies.study import Row, scenario_runner
 
 OBJECTIVE = "electrical_cost_of_transport"
 PAPER_CHOICE = {
@@ -28,16 +43,22 @@ PAPER_CHOICE = {
 }
 SPACE = {"body_height": (0.025, 0.2), "foot_radius": (0.275, 0.4), "step_height": (0.01, 0.1)}
 CYCLE_SIXTHS = (7, 40)  # cycle of 6 m ticks: 2.1 to 12 s at 20 Hz
+DEFAULT_WARMUP_CYCLES = 1  # steady state: the entry from the standing stance is not what a gait costs
+SEARCHED = (*SPACE, "cycle_time", "duty_factor", "gait")
 
 
 @dataclass(frozen=True)
 class SearchResult:
-    """The best parameters found, their objective, the paper's choice under the same conditions, and the count."""
+    """The best parameters found and their objective; the paper's choice under the same conditions; the numerical
+    error of the objective at both; how many trials the search holds; and its Optuna study name."""
 
     best: dict[str, Any]
     best_value: float
     paper_value: float | None
+    best_error: NumericalError
+    paper_error: NumericalError | None
     trials: int
+    study_name: str
 
     @property
     def improvement(self) -> float | None:
@@ -46,6 +67,45 @@ class SearchResult:
             return None
         return 1.0 - self.best_value / self.paper_value
 
+    @property
+    def uncertainty(self) -> float | None:
+        """The numerical error of the difference best − paper: the sum of both values' errors (absolute)."""
+        if self.paper_value is None or self.paper_error is None:
+            return None
+        return self.best_error.relative_error * abs(self.best_value) + self.paper_error.relative_error * abs(
+            self.paper_value
+        )
+
+    @property
+    def significant(self) -> bool:
+        """Whether best and paper differ by more than their numerical error."""
+        if self.paper_value is None or self.uncertainty is None:
+            return False
+        return abs(self.paper_value - self.best_value) > self.uncertainty
+
+
+def search_identity(conditions: dict[str, Any], robot: str | None) -> dict[str, Any]:
+    """Everything that defines the search's objective; its hash names the Optuna study."""
+    robot_path = Path(robot) if robot is not None else default_robot_path()
+    try:
+        robot_hash = hashlib.sha256(robot_path.read_bytes()).hexdigest()
+    except OSError:
+        raise HexgaitError(f"robot file {str(robot_path)!r} does not exist") from None
+    effective = effective_parameters({**conditions, "gait": "wave", **PAPER_CHOICE})
+    return {
+        "conditions": {k: v for k, v in effective.items() if k not in SEARCHED},
+        "robot_sha256": robot_hash,
+        "space": SPACE,
+        "cycle_sixths": CYCLE_SIXTHS,
+        "objective": OBJECTIVE,
+        "source_fingerprint": source_fingerprint(),
+    }
+
+
+def study_name(identity: dict[str, Any]) -> str:
+    digest = hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()
+    return f"hexgait-optimize-{digest[:16]}"
+
 
 def optimize(
     db: Path,
@@ -53,29 +113,39 @@ def optimize(
     conditions: dict[str, Any],
     robot: str | None = None,
     seed: int = 0,
-    study_name: str = "hexgait-optimize",
+    execution: Execution | None = None,
 ) -> SearchResult:
-    """Run ``trials`` more trials (continuing a stored search of the same name) and return the best."""
+    """Run ``trials`` more trials of the search these conditions define (continuing it if ``db`` holds it) and
+    return the best, compared with the paper's choice."""
     try:
         import optuna
     except ImportError:
         raise HexgaitError("optimize needs Optuna: pip install optuna") from None
     if trials < 1:
         raise HexgaitError(f"trials {trials}: must be >= 1")
-    clash = sorted(set(conditions) & (set(SPACE) | {"cycle_time", "duty_factor", "gait"}))
+    clash = sorted(set(conditions) & set(SEARCHED))
     if clash:
         raise HexgaitError(f"{clash[0]} is searched; it cannot also be fixed")
+    conditions = {"warmup_cycles": DEFAULT_WARMUP_CYCLES, **conditions}
+    identity = search_identity(conditions, robot)
+    name = study_name(identity)
+    execution = execution or Execution(workers=1)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     db.parent.mkdir(parents=True, exist_ok=True)
     study = optuna.create_study(
-        study_name=study_name,
+        study_name=name,
         storage=f"sqlite:///{db}",
         load_if_exists=True,
         direction="minimize",
         sampler=optuna.samplers.TPESampler(seed=seed),
     )
+    study.set_user_attr("identity", identity)
+    rate = conditions.get("rate", 20.0)
+    sweeps: list[SweepSummary] = []
+    quiet = Execution(execution.backend, 1, execution.address, progress=False)
+    meter = Progress(trials, f"optimize ({name})", enabled=execution.progress, unit="trial")
     with ResultsStore(db) as store:
-        rate = conditions.get("rate", 20.0)
+        run = scenario_runner(store, quiet, robot, "optimize", sweeps)
 
         def objective(trial: Any) -> float:
             ticks = 6 * trial.suggest_int("cycle_sixths", *CYCLE_SIXTHS)
@@ -87,27 +157,55 @@ def optimize(
                 "cycle_time": ticks / rate,
                 "duty_factor": support / ticks,
             }
-            row = _walk(params, store, robot)
-            if row["status"] != "ok" or row["fell"] or row[OBJECTIVE] is None:
-                raise optuna.TrialPruned(row["error"] or "fell or made no progress")
+            (row,) = run([params])
+            if not _walked(row):
+                trial.set_user_attr("outcome", _outcome(row))
+                raise optuna.TrialPruned(_outcome(row))
             trial.set_user_attr("params", {k: params[k] for k in (*SPACE, "cycle_time", "duty_factor")})
             return float(row[OBJECTIVE])
 
-        study.optimize(objective, n_trials=trials, catch=())
-        paper = _walk({**conditions, "gait": "wave", **PAPER_CHOICE}, store, robot)
-    completed = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
-    if not completed:
-        raise HexgaitError(f"none of the {len(study.trials)} trials walked without falling; widen the conditions")
-    best = study.best_trial
-    paper_value = paper[OBJECTIVE] if paper["status"] == "ok" and not paper["fell"] else None
-    return SearchResult(best.user_attrs["params"], float(best.value), paper_value, len(study.trials))
+        def report(study: Any, trial: Any) -> None:
+            completed = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
+            best = f"best {min(t.value for t in completed):.4g}" if completed else "no trial walked yet"
+            meter.advance(trial.state != optuna.trial.TrialState.COMPLETE, best)
+
+        study.optimize(objective, n_trials=trials, catch=(), callbacks=[report])
+        meter.close()
+        completed = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
+        if not completed:
+            raise HexgaitError(_why_none_walked(study, conditions))
+        best = study.best_trial
+        paper_params = {**conditions, "gait": "wave", **PAPER_CHOICE}
+        (paper,) = run([paper_params])
+        best_error = numerical_errors({**conditions, "gait": "wave", **best.user_attrs["params"]}, (OBJECTIVE,), run)
+        paper_error = numerical_errors(paper_params, (OBJECTIVE,), run)[OBJECTIVE] if _walked(paper) else None
+    return SearchResult(
+        best.user_attrs["params"],
+        float(best.value),
+        float(paper[OBJECTIVE]) if _walked(paper) else None,
+        best_error[OBJECTIVE],
+        paper_error,
+        len(study.trials),
+        name,
+    )
 
 
-def _walk(params: dict[str, Any], store: ResultsStore, robot: str | None) -> dict[str, Any]:
-    (point,) = make_points([params], robot)
-    stored = store.row(point.key)
-    if stored is not None:
-        return stored
-    row = run_point(point)
-    store.write(row)
-    return row
+def _walked(row: Row) -> bool:
+    return row["status"] == "ok" and not row["fell"] and row[OBJECTIVE] is not None
+
+
+def _outcome(row: Row) -> str:
+    if row["status"] != "ok":
+        return f"could not run: {row['error']}"
+    return "fell" if row["fell"] else "made no progress"
+
+
+def _why_none_walked(study: Any, conditions: dict[str, Any]) -> str:
+    """How the trials ended, most common first, with the conditions they ran under."""
+    outcomes: dict[str, int] = {}
+    for trial in study.trials:
+        outcome = str(trial.user_attrs.get("outcome", "did not finish"))
+        outcomes[outcome] = outcomes.get(outcome, 0) + 1
+    given = ", ".join(f"{k} = {v}" for k, v in sorted(conditions.items()))
+    ended = "; ".join(f"{n} {o}" for o, n in sorted(outcomes.items(), key=lambda item: -item[1]))
+    return f"none of the {len(study.trials)} trials walked under {given}: {ended}"

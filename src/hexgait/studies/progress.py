@@ -4,31 +4,31 @@ from __future__ import annotations
 
 import sys
 import time
-from typing import Any
 
 _LINE_INTERVAL = 10.0  # s between plain progress lines
 
 
 class Progress:
-    """Counts finished points of ``total``; draws a tqdm bar on a terminal, else prints a line now and then."""
+    """Counts finished items of ``total``; draws a tqdm bar on a terminal, else prints a line now and then."""
 
-    def __init__(self, total: int, label: str, enabled: bool = True) -> None:
-        self.total, self.label, self.done, self.failed = total, label, 0, 0
+    def __init__(self, total: int, label: str, enabled: bool = True, unit: str = "point") -> None:
+        self.total, self.label, self.unit, self.done, self.failed = total, label, unit, 0, 0
         self._enabled = enabled and total > 0
         self._started = self._last_line = time.perf_counter()
         self._bar = None
         if self._enabled and sys.stderr.isatty():
             from tqdm import tqdm
 
-            self._bar = tqdm(total=total, desc=label, unit="point", file=sys.stderr, dynamic_ncols=True)
+            self._bar = tqdm(total=total, desc=label, unit=unit, file=sys.stderr, dynamic_ncols=True)
 
-    def advance(self, row: dict[str, Any]) -> None:
+    def advance(self, failed: bool = False, note: str = "") -> None:
+        """One more item done; ``note`` (e.g. the best value so far) is shown beside the count."""
         self.done += 1
-        self.failed += row.get("status") == "failed"
+        self.failed += failed
         if not self._enabled:
             return
         if self._bar is not None:
-            self._bar.set_postfix(failed=self.failed, refresh=False)
+            self._bar.set_postfix_str(f"{self.failed} failed" + (f", {note}" if note else ""), refresh=False)
             self._bar.update(1)
             return
         now = time.perf_counter()
@@ -38,8 +38,10 @@ class Progress:
             rate = self.done / elapsed if elapsed > 0 else 0.0
             eta = (self.total - self.done) / rate if rate > 0 else float("inf")
             sys.stderr.write(
-                f"{self.label}: {self.done}/{self.total} points ({self.done / self.total:.0%}), "
-                f"{self.failed} failed, {rate:.2f} points/s, ETA {eta:.0f} s\n"
+                f"{self.label}: {self.done}/{self.total} {self.unit}s ({self.done / self.total:.0%}), "
+                f"{self.failed} failed, {rate:.2f} {self.unit}s/s, ETA {eta:.0f} s"
+                + (f", {note}" if note else "")
+                + "\n"
             )
             sys.stderr.flush()
 

@@ -1,9 +1,10 @@
 """Running a sweep: every point one walk, on a local process pool or a Ray cluster, into a results store.
 
 A point that raises fails its own row (``status = failed``, the message in ``error``), never the sweep. Points
-already in the store are skipped, so a sweep that was stopped — even by SIGKILL — resumes where it stopped. The
-results are the same whatever the backend and the number of workers: each point is a deterministic simulation,
-and only the wall-time columns differ.
+already in the store, computed by the same code (:func:`~hexgait.fingerprint.source_fingerprint`), are skipped, so
+a sweep that was stopped — even by SIGKILL — resumes where it stopped; rows computed by other code are stale and
+are run again. The results are the same whatever the backend and the number of workers: each point is a
+deterministic simulation, and only the wall-time columns differ.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import traceback
 from collections.abc import Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from functools import lru_cache
 from multiprocessing import get_context
 from pathlib import Path
@@ -25,6 +26,7 @@ from typing import Any
 from hexgait import __version__
 from hexgait.description import default_robot_path, load_robot
 from hexgait.errors import HexgaitError
+from hexgait.fingerprint import source_fingerprint
 from hexgait.scenario import effective_parameters, walk_settings
 from hexgait.simulation import simulate_walk
 from hexgait.studies.progress import Progress
@@ -44,7 +46,7 @@ class Point:
 
 
 def make_points(scenarios: Sequence[dict[str, Any]], robot: str | Path | None = None) -> list[Point]:
-    """Points for scenarios; each key hashes the effective parameters, the robot file's text and the version."""
+    """Points for scenarios; each key hashes the effective parameters and the robot file's text."""
     robot_path = str(Path(robot) if robot is not None else default_robot_path())
     try:
         robot_text = Path(robot_path).read_text(encoding="utf-8")
@@ -55,7 +57,7 @@ def make_points(scenarios: Sequence[dict[str, Any]], robot: str | Path | None = 
     points = []
     for params in scenarios:
         effective = effective_parameters(params)  # refuses unknown parameters and bad values up front
-        identity = json.dumps({"params": effective, "robot": robot_hash, "version": __version__}, sort_keys=True)
+        identity = json.dumps({"params": effective, "robot": robot_hash}, sort_keys=True)
         points.append(Point(hashlib.sha256(identity.encode()).hexdigest()[:32], dict(params), robot_path))
     return points
 
@@ -63,7 +65,7 @@ def make_points(scenarios: Sequence[dict[str, Any]], robot: str | Path | None = 
 def run_point(point: Point) -> dict[str, Any]:
     """Simulate one point and return its results row; an error fails the row with its message."""
     started = time.perf_counter()
-    row: dict[str, Any] = {"key": point.key, "hexgait_version": __version__}
+    row: dict[str, Any] = {"key": point.key, "hexgait_version": __version__, "source_fingerprint": source_fingerprint()}
     try:
         robot = _robot(point.robot)
         row["robot"] = robot.name
@@ -98,14 +100,21 @@ class Execution:
 
 @dataclass(frozen=True)
 class SweepSummary:
-    """What a sweep did: points in all, skipped (already stored), run, failed; wall and simulated seconds."""
+    """What a sweep did: points in all, skipped (already stored by the same code), run, failed, and stale (stored
+    by other code, so run again); wall and simulated seconds."""
 
     total: int
     skipped: int
     ran: int
     failed: int
+    stale: int
     wall_time_s: float
     simulated_s: float
+
+    @classmethod
+    def combine(cls, summaries: Sequence[SweepSummary]) -> SweepSummary:
+        """One summary of several sweeps."""
+        return cls(*(sum(getattr(s, f.name) for s in summaries) for f in fields(cls)))
 
     @property
     def throughput(self) -> float:
@@ -128,8 +137,13 @@ def run_sweep(
     if workers < 1:
         raise HexgaitError(f"workers {workers}: must be >= 1")
     unique = list({p.key: p for p in points}.values())
-    done = store.keys("ok") | (set() if retry_failed else store.keys("failed"))
-    todo = [p for p in unique if p.key not in done]
+    fingerprint = source_fingerprint()
+    stored = store.fingerprints()
+    current = {key for key, f in store.fingerprints("ok").items() if f == fingerprint}
+    if not retry_failed:
+        current |= {key for key, f in store.fingerprints("failed").items() if f == fingerprint}
+    todo = [p for p in unique if p.key not in current]
+    stale = sum(p.key in stored and stored[p.key] != fingerprint for p in todo)
     started = time.perf_counter()
     meter = Progress(len(todo), label, enabled=execution.progress)
     failed, simulated = 0, 0.0
@@ -138,10 +152,10 @@ def run_sweep(
         store.write(row)
         failed += row["status"] == "failed"
         simulated += row.get("sim_time_s") or 0.0
-        meter.advance(row)
+        meter.advance(row["status"] == "failed")
     meter.close()
     return SweepSummary(
-        len(unique), len(unique) - len(todo), len(todo), failed, time.perf_counter() - started, simulated
+        len(unique), len(unique) - len(todo), len(todo), failed, stale, time.perf_counter() - started, simulated
     )
 
 
@@ -177,6 +191,7 @@ def _worker_died(point: Point) -> dict[str, Any]:
     return {
         "key": point.key,
         "hexgait_version": __version__,
+        "source_fingerprint": source_fingerprint(),
         **effective_parameters(point.params),
         "status": "failed",
         "error": f"the worker process running this point died {_WORKER_RETRIES + 1} times",

@@ -1,8 +1,9 @@
-"""The results store: one SQLite file (WAL mode), one row per scenario, keyed by a hash of its parameters, the
-robot and the code version. One column per parameter (named as in `--param`) and one per metric (named as in
-`hexgait walk --json`), plus ``key``, ``status`` (ok or failed), ``error``, ``point_wall_time_s``,
-``hexgait_version`` and ``robot``. Every finished point is committed at once, so a sweep killed at any moment loses
-at most the points in flight."""
+"""The results store: one SQLite file (WAL mode), one row per scenario, keyed by a hash of its parameters and the
+robot file. One column per parameter (named as in `--param`) and one per metric (named as in `hexgait walk --json`),
+plus ``key``, ``status`` (ok or failed), ``error``, ``point_wall_time_s``, ``hexgait_version``,
+``source_fingerprint`` (:mod:`hexgait.fingerprint`: the code that computed the row) and ``robot``. A row is reused
+only by code with the same fingerprint; other rows are stale and are recomputed in place. Every finished point is
+committed at once, so a sweep killed at any moment loses at most the points in flight."""
 
 from __future__ import annotations
 
@@ -21,6 +22,7 @@ _FIXED_COLUMNS = {
     "error": "TEXT",
     "point_wall_time_s": "REAL",
     "hexgait_version": "TEXT",
+    "source_fingerprint": "TEXT",
     "robot": "TEXT",
 }
 EXPORT_FORMATS = ("csv", "parquet")
@@ -30,6 +32,10 @@ _COLUMN_TYPES = {
     **{name: _SQL_TYPES[parameter.kind] for name, parameter in PARAMETERS.items()},
     **{f.name: "INTEGER" if f.type in ("bool", "int") else "REAL" for f in fields(Metrics)},
 }
+
+
+METRIC_COLUMNS = [f.name for f in fields(Metrics)]
+FIXED_COLUMNS = list(_FIXED_COLUMNS)
 
 
 class ResultsStore:
@@ -44,6 +50,7 @@ class ResultsStore:
             self._db.execute("PRAGMA synchronous=NORMAL")
             columns = ", ".join(f'"{name}" {kind}' for name, kind in _FIXED_COLUMNS.items())
             self._db.execute(f"CREATE TABLE IF NOT EXISTS results ({columns})")
+            self._add_columns(_FIXED_COLUMNS)  # a store written before a column existed
             self._db.commit()
         except sqlite3.DatabaseError as exc:
             raise HexgaitError(f"results file {str(self.path)!r} is not a usable SQLite database: {exc}") from None
@@ -63,6 +70,16 @@ class ResultsStore:
             return {k for (k,) in self._db.execute("SELECT key FROM results")}
         return {k for (k,) in self._db.execute("SELECT key FROM results WHERE status = ?", (status,))}
 
+    def fingerprints(self, status: str | None = None) -> dict[str, str | None]:
+        """Key → source fingerprint of the points stored (with the given status)."""
+        query = "SELECT key, source_fingerprint FROM results" + ("" if status is None else " WHERE status = ?")
+        return dict(self._db.execute(query, () if status is None else (status,)).fetchall())
+
+    def reusable_row(self, key: str, fingerprint: str) -> dict[str, Any] | None:
+        """The row stored under ``key`` if the code with ``fingerprint`` computed it; else None."""
+        row = self.row(key)
+        return row if row is not None and row["source_fingerprint"] == fingerprint else None
+
     def write(self, row: dict[str, Any]) -> None:
         """Store one point's row, replacing any earlier row with its key, and commit."""
         self._add_columns(row)
@@ -73,11 +90,17 @@ class ResultsStore:
         self._db.execute(f"INSERT OR REPLACE INTO results ({quoted}) VALUES ({placeholders})", values)
         self._db.commit()
 
-    def row(self, key: str) -> dict[str, Any] | None:
-        """The row stored under ``key``, if any."""
+    def row(self, key: str, columns: list[str] | None = None) -> dict[str, Any] | None:
+        """The row stored under ``key``, if any: every column, or only ``columns`` (those the table lacks are None).
+
+        A store holds the columns of every point ever written to it; a caller that needs rows independent of that
+        history names its columns."""
         cursor = self._db.execute("SELECT * FROM results WHERE key = ?", (key,))
         values = cursor.fetchone()
-        return None if values is None else dict(zip([d[0] for d in cursor.description], values, strict=True))
+        if values is None:
+            return None
+        row = dict(zip([d[0] for d in cursor.description], values, strict=True))
+        return row if columns is None else {name: row.get(name) for name in columns}
 
     def rows(self) -> list[dict[str, Any]]:
         """Every stored row, in key order."""
@@ -103,10 +126,11 @@ class ResultsStore:
         return len(frame)
 
     def _add_columns(self, row: dict[str, Any]) -> None:
+        """Add the columns of ``row`` the table lacks, typed from the schema."""
         existing = {info[1] for info in self._db.execute("PRAGMA table_info(results)")}
         for name in row:
             if name not in existing:
-                kind = _COLUMN_TYPES.get(name, "TEXT")
+                kind = _COLUMN_TYPES.get(name) or _FIXED_COLUMNS.get(name, "TEXT").split()[0]
                 self._db.execute(f'ALTER TABLE results ADD COLUMN "{name}" {kind}')
 
 

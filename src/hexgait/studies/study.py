@@ -1,0 +1,161 @@
+"""A study: a grid of walks (and optionally points it chooses as it goes), the analysis of their rows, a figure, a
+table and, for a study of the paper, its claims with the test each verdict rests on.
+
+A study's findings, table and figure are a function of its inputs alone: its rows are exactly the points it asked
+for — the grid, then the refinement — whether they were run now or reused from the store.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, ClassVar
+
+from hexgait.errors import HexgaitError
+from hexgait.scenario import effective_parameters
+from hexgait.studies.grid import grid_points
+from hexgait.studies.runner import Execution, SweepSummary, make_points, run_sweep
+from hexgait.studies.store import FIXED_COLUMNS, METRIC_COLUMNS, ResultsStore
+
+Row = dict[str, Any]
+Runner = Callable[[list[dict[str, Any]]], list[Row]]
+"""Runs scenarios (or reuses their stored rows) and returns their rows, in the order given."""
+
+RUN_STATISTICS = ("point_wall_time_s", "wall_time_s", "real_time_factor")
+"""Columns that measure the computer, not the robot: left out of study tables, which must not change on a rerun."""
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One of the paper's claims, our value, the verdict, the test it rests on, and why they differ if they do."""
+
+    claim: str
+    paper: str
+    ours: str
+    agrees: bool
+    test: str
+    reason: str
+
+
+class Study(ABC):
+    """A parameter study. Subclasses set the class attributes and implement the analysis, figure and claims."""
+
+    name: ClassVar[str]
+    title: ClassVar[str]
+    fixed: ClassVar[dict[str, Any]]
+    grid: ClassVar[dict[str, list[Any]]]
+    quick_grid: ClassVar[dict[str, list[Any]]]
+    table_order: ClassVar[list[str]]
+
+    def refine(self, rows: list[Row], fixed: dict[str, Any], run: Runner) -> list[Row]:
+        """Further points chosen from the grid's rows (none by default); returns their rows."""
+        return []
+
+    @abstractmethod
+    def analyse(self, rows: list[Row]) -> dict[str, Any]:
+        """The findings of the study's rows (plain data: numbers, lists, dicts)."""
+
+    @abstractmethod
+    def plot(self, rows: list[Row], findings: dict[str, Any], path: Path) -> None:
+        """Write the study's figure (PNG)."""
+
+    def claims(self, findings: dict[str, Any], relative_error: float) -> list[Claim]:
+        """The paper's claims against the findings; ``relative_error`` is the measured numerical error of the
+        Σ RMS power (a fraction). None for a study that is not the paper's."""
+        return []
+
+    @abstractmethod
+    def report_table(self, rows: list[Row]) -> list[str]:
+        """The study's rows as a Markdown table (lines)."""
+
+
+@dataclass
+class StudyRun:
+    """A finished study: its rows, its findings, the files it wrote and what the sweeps did."""
+
+    study: Study
+    rows: list[Row]
+    findings: dict[str, Any]
+    figure: Path
+    table: Path
+    sweeps: list[SweepSummary] = field(default_factory=list)
+
+    @property
+    def name(self) -> str:
+        return self.study.name
+
+
+def scenario_runner(
+    store: ResultsStore, execution: Execution, robot: str | None, label: str, sweeps: list[SweepSummary]
+) -> Runner:
+    """A :data:`Runner` on ``store`` that appends the summary of each sweep it runs to ``sweeps``."""
+
+    def run(scenarios: list[dict[str, Any]]) -> list[Row]:
+        points = make_points(scenarios, robot)
+        sweeps.append(run_sweep(points, store, execution, label=label))
+        rows = [store.row(p.key, row_columns(p.params)) for p in points]
+        if any(row is None for row in rows):  # run_sweep stores every point it is given
+            raise RuntimeError("a point of the sweep was not stored")
+        return rows  # type: ignore[return-value]
+
+    return run
+
+
+def row_columns(params: dict[str, Any]) -> list[str]:
+    """The columns of a scenario's row: the store's own, its effective parameters, the metrics."""
+    return [*FIXED_COLUMNS, *effective_parameters(params), *METRIC_COLUMNS]
+
+
+def run_study(
+    study: Study,
+    store: ResultsStore,
+    out: Path,
+    quick: bool = False,
+    execution: Execution | None = None,
+    robot: str | None = None,
+    overrides: dict[str, Any] | None = None,
+) -> StudyRun:
+    """Run a study (its quick grid if ``quick``), with ``overrides`` added to its fixed parameters, and write its
+    figure and table into ``out``."""
+    grid = study.quick_grid if quick else study.grid
+    overrides = dict(overrides or {})
+    swept = sorted(set(overrides) & set(grid))
+    if swept:
+        raise HexgaitError(f"{swept[0]} is swept by the {study.name} study; it cannot also be fixed")
+    fixed = {**study.fixed, **overrides}
+    sweeps: list[SweepSummary] = []
+    run = scenario_runner(store, execution or Execution(), robot, study.name, sweeps)
+    rows = run(grid_points(grid, fixed))
+    rows += study.refine(rows, fixed, run)
+    out.mkdir(parents=True, exist_ok=True)
+    findings = study.analyse(rows)
+    figure, table = out / f"{study.name}.png", out / f"{study.name}.csv"
+    study.plot(rows, findings, figure)
+    write_table(rows, study.table_order, table)
+    return StudyRun(study, rows, findings, figure, table, sweeps)
+
+
+def write_table(rows: list[Row], order: list[str], path: Path) -> None:
+    """The rows as CSV, sorted by ``order`` (stably), without the run statistics."""
+    import pandas as pd
+
+    frame = pd.DataFrame(rows).drop(columns=list(RUN_STATISTICS), errors="ignore")
+    frame.sort_values(order, kind="mergesort").to_csv(path, index=False)
+
+
+def ok_rows(rows: list[Row]) -> list[Row]:
+    return [r for r in rows if r["status"] == "ok"]
+
+
+def failures(rows: list[Row]) -> list[str]:
+    return [r["error"] for r in rows if r["status"] == "failed"]
+
+
+def power_curves(rows: list[Row], axis: str, metric: str = "sum_rms_power_w") -> dict[float, list[tuple[float, Any]]]:
+    """Step height → [(axis value, metric)] over the rows that ran, sorted by the axis."""
+    curves: dict[float, list[tuple[float, Any]]] = {}
+    for row in sorted(ok_rows(rows), key=lambda r: (r["step_height"], r[axis])):
+        curves.setdefault(row["step_height"], []).append((row[axis], row[metric]))
+    return curves
