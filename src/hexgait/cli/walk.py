@@ -121,10 +121,22 @@ def run_walk(args: argparse.Namespace) -> None:
 
 
 def run_model(args: argparse.Namespace) -> None:
+    path = Path(args.export)
+    formats = {".xml": "MJCF", ".mjcf": "MJCF", ".urdf": "URDF"}
+    export_format = formats.get(path.suffix.lower())
+    if export_format is None:
+        extension = f"unknown extension {path.suffix!r}" if path.suffix else "no extension"
+        allowed = ", ".join(f"{suffix} ({name})" for suffix, name in formats.items())
+        raise HexgaitError(f"--export {path}: {extension}; the format follows the extension: {allowed}")
     robot = load_robot(args.robot)
+    if export_format == "URDF":  # the robot alone: terrain, servo law and timestep belong to the MuJoCo scene
+        from hexgait.urdf import write_urdf
+
+        write_urdf(robot, path)
+        print(f"{path}: URDF, base_link and {len(robot.legs)} legs with foot frames, mass {robot.mass:.3f} kg")
+        return
     settings = walk_settings(physics_options(args))
     scene = build_scene(robot, settings.terrain, settings.servo_model, settings.friction, settings.physics_timestep)
-    path = Path(args.export)
     scene.export(path, keyframe=standing_keyframe(scene, GaitParameters(), settings.heading))
     m = scene.model
     print(
