@@ -71,23 +71,23 @@ STATUSES = [
 @pytest.mark.parametrize(("protocol", "device", "instruction", "params", "published"), INSTRUCTIONS)
 def test_instruction_packets_match_the_documentation(protocol, device, instruction, params, published):
     assert encode(protocol, device, instruction, h(params)) == h(published)
-    packet, used, corrupt = decode(protocol, bytearray(h(published)))
+    packet, used = decode(protocol, bytearray(h(published)))
     assert (packet.id, packet.instruction, packet.params) == (device, instruction, h(params))
-    assert (used, corrupt) == (len(h(published)), False)
+    assert (used, packet.corrupt) == (len(h(published)), False)
 
 
 @pytest.mark.parametrize(("protocol", "device", "error", "params", "published"), STATUSES)
 def test_status_packets_match_the_documentation(protocol, device, error, params, published):
     assert encode(protocol, device, error, h(params), status=True) == h(published)
-    packet, _, _ = decode(protocol, bytearray(h(published)), status=True)
-    assert (packet.id, packet.error, packet.params) == (device, error, h(params))
+    packet, _ = decode(protocol, bytearray(h(published)), status=True)
+    assert (packet.id, packet.error, packet.params, packet.corrupt) == (device, error, h(params), False)
 
 
 def test_byte_stuffing_is_applied_and_removed():
     assert stuff(h("FF FF FD 01")) == h("FF FF FD FD 01")
     raw = encode(2, 1, WRITE, h("FF FF FD 00"))
     assert h("FF FF FD FD") in raw[7:]
-    packet, _, _ = decode(2, bytearray(raw))
+    packet, _ = decode(2, bytearray(raw))
     assert packet.params == h("FF FF FD 00")
 
 
@@ -96,13 +96,36 @@ def test_stuffing_round_trips(data):
     assert unstuff(stuff(data)) == data
 
 
-def test_corrupt_packets_are_reported_and_garbage_skipped():
+def test_corrupt_packets_are_reported_whole_with_their_fields_as_received():
     good = encode(2, 3, PING)
     bad = bytearray(good)
     bad[-1] ^= 0x01
-    _, used, corrupt = decode(2, bytearray(bad))
-    assert corrupt and used == len(bad)
-    packet, used, _ = decode(2, bytearray(b"\x00\x13" + good))
-    assert packet.id == 3 and used == len(good) + 2
-    assert decode(2, bytearray(good[:5])) == (None, 0, False)  # incomplete: wait for the rest
+    packet, used = decode(2, bytearray(bad))
+    assert packet.corrupt and (packet.id, packet.instruction) == (3, PING) and used == len(bad)
+    packet, used = decode(1, bytearray(h("FF FF 01 02 01 FA")))  # Ping's checksum is FB
+    assert packet.corrupt and (packet.id, packet.instruction, used) == (1, PING, 6)
     assert crc16(b"") == 0
+
+
+def test_garbage_and_incomplete_packets():
+    good = encode(2, 3, PING)
+    packet, used = decode(2, bytearray(b"\x00\x13" + good))
+    assert packet.id == 3 and used == len(good) + 2
+    assert decode(2, bytearray(good[:5])) == (None, 0)  # incomplete: wait for the rest
+    assert decode(2, bytearray(b"\x13" + good[:9])) == (None, 1)  # only what precedes it is consumed
+    assert decode(1, bytearray(h("00 01"))) == (None, 1)  # no header: keep a byte that may start one
+
+
+@pytest.mark.parametrize(
+    ("protocol", "stray", "published"),
+    [
+        (1, "FF", "FF FF 01 04 02 2B 01 CC"),  # FF FF FF 01 …: ID 0xFF is no packet's
+        (1, "FF FF", "FF FF 01 02 01 FB"),  # FF FF FF FF 01 …: twice
+        (2, "FF", "FF FF FD 00 01 07 00 02 84 00 04 00 1D 15"),
+        (2, "FF FF FD 00 FD", "FF FF FD 00 01 03 00 01 19 4E"),  # ID 0xFD is no packet's
+    ],
+)
+def test_a_stray_leading_header_byte_does_not_hide_the_next_packet(protocol, stray, published):
+    packet, used = decode(protocol, bytearray(h(stray) + h(published)))
+    assert not packet.corrupt and used == len(h(stray)) + len(h(published))
+    assert encode(protocol, packet.id, packet.instruction, packet.params) == h(published)

@@ -1,49 +1,109 @@
 """A software chain of MX-106 servos behind a pseudo-terminal, speaking Protocol 1.0 or 2.0 byte for byte.
 
-The official SDK (and `hexgait hw walk --port`) opens the pty's device path exactly as it would a USB adapter.
-Each servo keeps the control-table subset of :mod:`hexgait.hardware.control_table` and, with torque on, moves its
-present position toward its goal at no more than its speed limit (45 rpm). Instructions: Ping (also broadcast),
-Read, Write, Sync Write, Sync Read (2.0), Bulk Read. Faults on demand: servos that never answer, every N-th status
-packet corrupted, replies delayed, the whole bus going silent after some time, a servo raising an overload alarm
-after some time.
+The official SDK (and `hexgait hw walk --port`) opens the pty's device path exactly as it would a USB adapter. Each
+servo holds the whole control table of :mod:`hexgait.hardware.control_table` and answers as the ROBOTIS e-Manual
+describes (https://emanual.robotis.com/docs/en/dxl/protocol1/, .../protocol2/, .../mx/mx-106/, .../mx/mx-106-2/):
+
+- Instructions: Ping (broadcast too: every servo answers, in ID order), Read, Write, Reg Write and Action, Factory
+  Reset, Sync Write, Bulk Read; with Protocol 2.0 also Reboot, Clear, Sync Read and Bulk Write. Any other is answered
+  with the Instruction Error.
+- Status Return Level: 0 answers Ping only, 1 Ping and the reads (Read, Sync Read, Bulk Read), 2 everything. An
+  instruction to the broadcast ID is never answered, except Ping.
+- Return Delay Time: each status packet leaves after Return Delay Time × 2 µs (factory 250: 500 µs).
+- A Write is applied whole or not at all. It is refused when it does not cover whole items (2.0: Data Length Error
+  0x05), touches a read-only or undefined address or, in 2.0, an EEPROM item with the torque on, or any EEPROM item
+  after Lock (1.0) (2.0: Access Error 0x07), sets a value outside the item's range (2.0: Data Range Error 0x04), or
+  a goal outside the limits of the control table: CW/CCW Angle Limit in Joint Mode (1.0: Angle Limit Error 0x02),
+  Min/Max Position Limit in Position Control Mode, Velocity, PWM, Current and Acceleration Limits (2.0: Data Limit
+  Error 0x06). Protocol 1.0 has no length or access error: its Range Error (0x08) stands for them, as for values out
+  of range. Reads outside the table, or starting on a reserved address, are refused with the same access (2.0) or
+  range (1.0) error; reads across reserved bytes between items return zeros. Indirect Data reads and writes reach the
+  bytes their Indirect Addresses name.
+- A packet whose checksum (1.0) or CRC (2.0) fails is answered, by the servo its ID field names, with the Checksum
+  Error bit 0x10 (1.0) or CRC Error 0x03 (2.0), under the same Status Return Level rule as the instruction byte it
+  carries. The e-Manual defines both errors ("the checksum of the transmitted instruction packet is incorrect") but
+  not whether such a packet is answered; answering is the reading under which the errors can ever be seen.
+- Framing: bytes before a header, and a header whose ID or length no packet has (a stray 0xFF), are skipped; an
+  incomplete packet followed by 50 ms of silence is dropped up to the next header, so garbage never eats the packet
+  after it.
+- Alarms: the input voltage outside Min/Max Voltage Limit, the temperature above Temperature Limit, and the overload
+  fault. Protocol 1.0 reports them in every status; where Shutdown selects them the output drops to 0 (Torque Limit
+  cleared). Protocol 2.0 latches them in Hardware Error Status, sets the alert bit 0x80 of every status, and where
+  Shutdown selects them clears Torque Enable until a Reboot.
+- With the torque on, the shaft moves toward its goal (Joint and Multi-turn Mode; Position, Extended Position and
+  Current-based Position Control Mode) at the no-load speed of 45 rpm, or Moving Speed (1.0) / Profile Velocity
+  (2.0) when lower. Not modelled: wheel, velocity, current and PWM control (the shaft holds), load and current,
+  acceleration profiles, offsets, resolution divider, drive mode, secondary ID, bus watchdog, baud rate (a pty
+  carries any).
+
+Faults on demand (:class:`Faults`): servos that never answer, every N-th status packet corrupted, replies delayed,
+the whole bus going silent after some time, a servo raising an overload alarm after some time.
 """
 
 from __future__ import annotations
 
+import math
 import os
 import select
 import threading
 import time
 import tty
+from collections.abc import Callable, Collection, Iterable
 from dataclasses import dataclass, field
 
-from hexgait.hardware.control_table import P1_OVERLOAD, P2_ALERT, P2_OVERLOAD, TABLES, ControlTable
+from hexgait.errors import HexgaitError
+from hexgait.hardware.control_table import (
+    P1_OVERHEAT,
+    P1_OVERLOAD,
+    P1_VOLTAGE,
+    P2_ALERT,
+    P2_OVERHEAT,
+    P2_OVERLOAD,
+    P2_VOLTAGE,
+    TABLES,
+    ControlTable,
+    Item,
+)
 from hexgait.hardware.protocol import (
+    ACTION,
     BROADCAST,
     BULK_READ,
+    BULK_WRITE,
+    CLEAR,
+    ERRORS,
+    FACTORY_RESET,
+    P2_RESULT_FAIL,
     PING,
     READ,
+    REBOOT,
+    REG_WRITE,
     SYNC_READ,
     SYNC_WRITE,
     WRITE,
+    ErrorCodes,
     Packet,
     decode,
     encode,
 )
 
-MAX_SPEED_TICKS = 45.0 / 60.0 * 4096  # ticks/s at 45 rpm
-_ERR_INSTRUCTION_P1, _ERR_INSTRUCTION_P2, _ERR_ACCESS_P2 = 0x40, 0x02, 0x07
+MAX_SPEED_TICKS = 45.0 / 60.0 * 4096  # ticks/s at 45 rpm, the no-load speed at 12 V
+_RESYNC_SILENCE = 0.05  # s without a byte after which an incomplete packet is given up
+_RETURN_DELAY_UNIT = 2e-6  # s per unit of Return Delay Time
+_READS = (READ, SYNC_READ, BULK_READ)  # answered from Status Return Level 1
+_CLEAR_KEY = bytes([0x01, 0x44, 0x58, 0x4C, 0x22])  # Clear's parameters: reset the multi-turn count
+_FOLLOWS_GOAL_P2 = (3, 4, 5)  # Operating Modes that drive the shaft to Goal Position
+Reply = tuple["EmulatedServo", bytes]
 
 
 @dataclass
 class Faults:
-    """What goes wrong on the emulated bus.
+    """What goes wrong on the emulated bus. Values are checked on creation, IDs by :class:`BusEmulator`.
 
     Attributes:
         missing: IDs of servos that never answer (and ignore writes).
         corrupt_every: corrupt one byte of every N-th status packet (0: never).
         corrupt_after: corrupt every status packet from this many seconds after the first packet (None: never).
-        delay: seconds before each reply.
+        delay: seconds before each reply, on top of the servos' Return Delay Time.
         silent_after: the whole bus stops answering this many seconds after the first packet (None: never).
         overload: servo ID → seconds after the first packet when it raises an overload alarm.
     """
@@ -55,72 +115,307 @@ class Faults:
     silent_after: float | None = None
     overload: dict[int, float] = field(default_factory=dict)
 
+    def __post_init__(self) -> None:
+        if not _whole(self.corrupt_every) or self.corrupt_every < 0:
+            raise HexgaitError(f"corrupt every {self.corrupt_every!r}: must be a whole number >= 0 (0: never)")
+        self.corrupt_every = int(self.corrupt_every)
+        if not _seconds(self.delay):
+            raise HexgaitError(f"delay {self.delay * 1000:g} ms: must be a finite number >= 0")
+        for what, seconds in (("corrupt after", self.corrupt_after), ("silent after", self.silent_after)):
+            if seconds is not None and not _seconds(seconds):
+                raise HexgaitError(f"{what} {seconds:g} s: must be a finite number >= 0 (or never)")
+        for servo, after in self.overload.items():
+            if not _seconds(after):
+                raise HexgaitError(f"overload {servo}@{after:g}: the time must be a finite number >= 0 s")
+
+    def check_ids(self, ids: Collection[int]) -> None:
+        """Refuse a missing or overloaded servo that is not one of ``ids``."""
+        for servo in sorted(self.missing):
+            if servo not in ids:
+                raise HexgaitError(f"missing ID {servo}: not one of the servo IDs {_id_ranges(ids)}")
+        for servo, after in self.overload.items():
+            if servo not in ids:
+                raise HexgaitError(f"overload {servo}@{after:g}: {servo} is not one of the servo IDs {_id_ranges(ids)}")
+
+
+def _whole(value: object) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and float(value).is_integer()
+
+
+def _seconds(value: float) -> bool:
+    return math.isfinite(value) and value >= 0
+
+
+def _id_ranges(ids: Collection[int]) -> str:
+    """IDs written as runs: 1-24 for 1, 2, …, 24; 1-3, 7 for 1, 2, 3, 7."""
+    runs: list[list[int]] = []
+    for servo in sorted(ids):
+        if runs and servo == runs[-1][-1] + 1:
+            runs[-1].append(servo)
+        else:
+            runs.append([servo])
+    return ", ".join(f"{run[0]}-{run[-1]}" if len(run) > 1 else str(run[0]) for run in runs)
+
 
 class EmulatedServo:
-    """One MX-106: a control table and a shaft that moves toward its goal."""
+    """One MX-106: its control table, a shaft that moves toward its goal, and its firmware's rules for writes."""
 
     def __init__(self, servo_id: int, table: ControlTable) -> None:
         self.table = table
+        self.errors: ErrorCodes = ERRORS[table.protocol]
         self.memory = bytearray(table.size)
-        for name, value in table.defaults.items():
-            self.set(name, value)
-        self.set("id", servo_id)
-        self.position = float(self.get("present_position"))
+        self.position = 2048.0  # ticks: where the shaft is
         self.overloaded = False
-        self._updated = time.monotonic()
+        self.registered: tuple[int, bytes] | None = None  # a Reg Write waiting for Action
+        self._started = self._updated = time.monotonic()
+        self._load(self.table.items)
+        self.set("id", servo_id)
 
     @property
     def id(self) -> int:
         return self.get("id")
 
     def get(self, name: str) -> int:
-        f = self.table.field(name)
-        return int.from_bytes(self.memory[f.address : f.address + f.size], "little")
+        item = self.table.field(name)
+        return item.decode(self.memory[item.address : item.end])
 
     def set(self, name: str, value: int) -> None:
-        f = self.table.field(name)
-        self.memory[f.address : f.address + f.size] = int(value).to_bytes(f.size, "little", signed=value < 0)
+        item = self.table.field(name)
+        self.memory[item.address : item.end] = item.encode(value)
+
+    def answers(self, instruction: int | None) -> bool:
+        """Whether the Status Return Level lets this instruction be answered."""
+        level = self.get("status_return_level")
+        return instruction == PING or level == 2 or (level == 1 and instruction in _READS)
+
+    def return_delay(self) -> float:
+        """Seconds between an instruction and this servo's status packet."""
+        return self.get("return_delay_time") * _RETURN_DELAY_UNIT
+
+    def alarm_bits(self) -> int:
+        """The alarm bits of a status error byte: 1.0 the present alarms, 2.0 the alert bit."""
+        self.update()
+        if self.table.protocol == 2:
+            return P2_ALERT if self.get("hardware_error_status") else 0
+        return self._alarms()
 
     def read(self, address: int, length: int) -> bytes | None:
+        """``length`` bytes from ``address``, or None when the read leaves the table or starts on no item."""
         self.update()
-        if address + length > len(self.memory):
+        if length < 1 or address + length > self.table.size or self.table.covering(address) is None:
             return None
-        return bytes(self.memory[address : address + length])
+        return bytes(self.memory[self._target(a)] for a in range(address, address + length))
 
-    def write(self, address: int, data: bytes) -> bool:
+    def write(self, address: int, data: bytes) -> int:
+        """Apply a Write of ``data`` at ``address`` whole, or refuse it: the error code (0: applied)."""
+        writes, error = self.check(address, data)
+        if not error:
+            self._apply(writes)
+        return error
+
+    def check(self, address: int, data: bytes) -> tuple[list[tuple[Item, int]], int]:
+        """The items and values a Write would set, or the error code that refuses it."""
         self.update()
-        if address + len(data) > len(self.memory):
-            return False
-        self.memory[address : address + len(data)] = data
-        return True
+        writes: list[tuple[Item, int]] = []
+        for run_address, run in self._runs(address, data):
+            items, error = self._items(run_address, run)
+            if error:
+                return [], error
+            writes += items
+        for item, value in writes:
+            error = self._refusal(item, value)
+            if error:
+                return [], error
+        return writes, 0
+
+    def power_on(self) -> None:
+        """The RAM area back to its power-on values (Reboot); the goal where the shaft is."""
+        self.overloaded = False
+        self.registered = None
+        self._load(item for item in self.table.items if not item.eeprom)
+
+    def factory_reset(self, keep: tuple[str, ...]) -> None:
+        """Every item to its factory value except those named in ``keep``."""
+        kept = {name: self.get(name) for name in keep}
+        self.power_on()
+        self._load(item for item in self.table.items if item.eeprom)
+        for name, value in kept.items():
+            self.set(name, value)
+
+    def raise_overload(self) -> None:
+        self.overloaded = True
+        self.update()
 
     def update(self) -> None:
-        """Move the shaft toward the goal since the last update, at no more than 45 rpm."""
+        """Move the shaft toward the goal since the last update, refresh the present values, apply the alarms."""
         now = time.monotonic()
         dt, self._updated = now - self._updated, now
-        speed = 0.0
-        if self.get("torque_enable"):
-            error = self.get("goal_position") - self.position
-            step = max(-MAX_SPEED_TICKS * dt, min(MAX_SPEED_TICKS * dt, error))
-            self.position += step
-            speed = step / dt if dt > 0 else 0.0
+        speed = self._move(dt)
+        self._report(speed, now)
+        self._shut_down()
+
+    def _load(self, items: Iterable[Item]) -> None:
+        for item in items:
+            self.set(item.name, item.initial)
         self.set("present_position", round(self.position))
-        self.set("moving", int(abs(speed) > 1.0))
+        self.set("goal_position", round(self.position))
+
+    def _target(self, address: int) -> int:
+        """The address whose byte an access at ``address`` reaches: an Indirect Data byte is redirected."""
+        indirect = self.table.indirect_address(address)
+        return address if indirect is None else self.get(indirect.name)
+
+    def _runs(self, address: int, data: bytes) -> list[tuple[int, bytes]]:
+        """The bytes of a Write as runs of consecutive target addresses (Indirect Data redirected)."""
+        runs: list[tuple[int, bytearray]] = []
+        for offset, byte in enumerate(data):
+            target = self._target(address + offset)
+            if runs and runs[-1][0] + len(runs[-1][1]) == target:
+                runs[-1][1].append(byte)
+            else:
+                runs.append((target, bytearray([byte])))
+        return [(start, bytes(run)) for start, run in runs] or [(address, b"")]
+
+    def _items(self, address: int, data: bytes) -> tuple[list[tuple[Item, int]], int]:
+        """The whole items ``data`` covers from ``address`` with their values, or the length or access error."""
+        items = []
+        offset = 0
+        while offset < len(data):
+            item = self.table.covering(address + offset)
+            if item is None:
+                return [], self.errors.access
+            if item.address != address + offset or item.end > address + len(data):
+                return [], self.errors.length
+            items.append((item, item.decode(data[offset : offset + item.size])))
+            offset += item.size
+        return items, (0 if items else self.errors.length)
+
+    def _refusal(self, item: Item, value: int) -> int:
+        """The error code that refuses setting ``item`` to ``value`` (0: allowed)."""
+        if not item.writable or self._locked(item):
+            return self.errors.access
+        if not item.valid(value):
+            return self.errors.range
+        low, high, error = self._bounds(item.name)
+        return 0 if low <= value <= high else error
+
+    def _locked(self, item: Item) -> bool:
+        """EEPROM is locked by the torque (2.0) or by Lock (1.0), which only a power cycle releases."""
+        if self.table.protocol == 2:
+            return item.eeprom and bool(self.get("torque_enable"))
+        return bool(self.get("lock")) and (item.eeprom or item.name == "lock")
+
+    def _bounds(self, name: str) -> tuple[float, float, int]:
+        """The bounds the mode and the limits in the table set on ``name`` now (±inf where none), and the error
+        code that enforces them."""
+        limit = self.errors.limit
+        if self.table.protocol == 1:
+            mode = self._mode_p1()
+            if name == "goal_position" and mode == "joint":
+                return self.get("cw_angle_limit"), self.get("ccw_angle_limit"), limit
+            if name == "moving_speed" and mode != "wheel":
+                return 0, 1023, self.errors.range
+            return -math.inf, math.inf, 0
+        if name == "goal_position" and self.get("operating_mode") == 3:
+            return self.get("min_position_limit"), self.get("max_position_limit"), limit
+        symmetric = {"goal_pwm": "pwm_limit", "goal_current": "current_limit", "goal_velocity": "velocity_limit"}
+        if name in symmetric:
+            bound = self.get(symmetric[name])
+            return -bound, bound, limit
+        if name == "profile_acceleration" and not self.get("drive_mode") & 0x04:  # a velocity-based profile
+            return 0, self.get("acceleration_limit"), limit
+        return -math.inf, math.inf, 0
+
+    def _mode_p1(self) -> str:
+        """Wheel Mode (both angle limits 0), Multi-turn Mode (both 4095) or Joint Mode."""
+        limits = (self.get("cw_angle_limit"), self.get("ccw_angle_limit"))
+        return {(0, 0): "wheel", (4095, 4095): "multi-turn"}.get(limits, "joint")
+
+    def _apply(self, writes: list[tuple[Item, int]]) -> None:
+        for item, value in writes:
+            self.set(item.name, value)
+        self._shut_down()
+
+    def _move(self, dt: float) -> float:
+        """Step the shaft toward the goal over ``dt`` s; its speed in ticks/s."""
+        if not self._drives_goal() or dt <= 0:
+            return 0.0
+        reach = self._speed_limit() * dt
+        step = max(-reach, min(reach, self.get("goal_position") - self.position))
+        self.position += step
+        return step / dt
+
+    def _drives_goal(self) -> bool:
+        if not self.get("torque_enable"):
+            return False
+        if self.table.protocol == 1:
+            return self._mode_p1() != "wheel" and self.get("torque_limit") > 0
+        return self.get("operating_mode") in _FOLLOWS_GOAL_P2
+
+    def _speed_limit(self) -> float:
+        """Ticks/s: 45 rpm, or the Moving Speed (0.114 rpm) / velocity-based Profile Velocity (0.229 rpm) if lower."""
+        if self.table.protocol == 1:
+            units, rpm_per_unit = self.get("moving_speed"), 0.114
+        else:
+            time_based = self.get("drive_mode") & 0x04
+            units, rpm_per_unit = (0 if time_based else self.get("profile_velocity")), 0.229
+        limit = units * rpm_per_unit / 60.0 * 4096
+        return min(MAX_SPEED_TICKS, limit) if units else MAX_SPEED_TICKS
+
+    def _report(self, speed: float, now: float) -> None:
+        """Present Position, speed and Moving from the shaft; the Realtime Tick (ms, wrapping at 32,767)."""
+        position = round(self.position)
+        self.set("present_position", position)
+        self.set("realtime_tick", int((now - self._started) * 1000) % 32768)
         if self.table.protocol == 1:
             units = min(1023, round(abs(speed) / (0.114 / 60 * 4096)))
-            self.set("present_speed", units | (1024 if speed < 0 else 0))
-        else:
-            self.set("present_velocity", round(speed / (0.229 / 60 * 4096)))
+            self.set("present_speed", units | (1024 if speed < 0 else 0))  # bit 10: clockwise
+            self.set("moving", int(position != self.get("goal_position")))
+            return
+        velocity = round(speed / (0.229 / 60 * 4096))
+        self.set("present_velocity", velocity)
+        self.set("velocity_trajectory", velocity)
+        stepped = self.get("profile_velocity") == 0  # no profile: the trajectory jumps to the goal
+        self.set("position_trajectory", self.get("goal_position") if stepped else position)
+        self.set("moving", int(abs(velocity) > self.get("moving_threshold")))
+
+    def _alarms(self) -> int:
+        """Present alarm conditions as error bits (the same bits in 1.0's status and 2.0's Hardware Error Status)."""
+        voltage_name = "present_voltage" if self.table.protocol == 1 else "present_input_voltage"
+        voltage = self.get(voltage_name)
+        bits = 0
+        if not self.get("min_voltage_limit") <= voltage <= self.get("max_voltage_limit"):
+            bits |= P1_VOLTAGE if self.table.protocol == 1 else P2_VOLTAGE
+        if self.get("present_temperature") > self.get("temperature_limit"):
+            bits |= P1_OVERHEAT if self.table.protocol == 1 else P2_OVERHEAT
+        if self.overloaded:
+            bits |= P1_OVERLOAD if self.table.protocol == 1 else P2_OVERLOAD
+        return bits
+
+    def _shut_down(self) -> None:
+        """Where Shutdown selects a present (1.0) or latched (2.0) alarm: no output (1.0: Torque Limit 0; 2.0:
+        Torque Enable 0, which only a Reboot can set again)."""
+        if self.table.protocol == 1:
+            if self._alarms() & self.get("shutdown"):
+                self.set("torque_limit", 0)
+            return
+        errors = self.get("hardware_error_status") | self._alarms()
+        self.set("hardware_error_status", errors)
+        if errors & self.get("shutdown"):
+            self.set("torque_enable", 0)
 
 
 class BusEmulator:
-    """A chain of emulated servos serving one pty until :meth:`stop`. ``device`` is the path to open."""
+    """A chain of emulated servos serving one pty until :meth:`stop`. ``device`` is the path to open; ``servos``
+    maps each servo's ID at start to it."""
 
     def __init__(self, ids: list[int], protocol: int = 1, faults: Faults | None = None) -> None:
         if protocol not in TABLES:
             raise ValueError(f"protocol {protocol}: must be 1 or 2")
         self.protocol = protocol
         self.faults = faults or Faults()
+        self.faults.check_ids(ids)
+        self.errors = ERRORS[protocol]
         self.servos = {i: EmulatedServo(i, TABLES[protocol]) for i in sorted(ids)}
         self.goal_log: list[tuple[float, dict[int, int]]] = []  # every Sync Write of goal positions
         self._master, self._slave = os.openpty()
@@ -128,9 +423,25 @@ class BusEmulator:
         self.device = os.ttyname(self._slave)
         self._buffer = bytearray()
         self._first_packet: float | None = None
+        self._overloaded: set[int] = set()
         self._status_count = 0
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._serve, name="dynamixel-emulator", daemon=True)
+        self._single: dict[int, Callable[[EmulatedServo, Packet], tuple[int, bytes]]] = {
+            PING: self._ping,
+            READ: self._read,
+            WRITE: self._write,
+            REG_WRITE: self._reg_write,
+            ACTION: self._action,
+            FACTORY_RESET: self._factory_reset,
+        }
+        self._group: dict[int, Callable[[bytes], list[Reply]]] = {
+            SYNC_WRITE: self._sync_write,
+            BULK_READ: self._bulk_read,
+        }
+        if protocol == 2:
+            self._single |= {REBOOT: self._reboot, CLEAR: self._clear}
+            self._group |= {SYNC_READ: self._sync_read, BULK_WRITE: self._bulk_write}
 
     def start(self) -> BusEmulator:
         self._thread.start()
@@ -150,21 +461,29 @@ class BusEmulator:
 
     def _serve(self) -> None:
         while not self._stop.is_set():
-            readable, _, _ = select.select([self._master], [], [], 0.05)
+            readable, _, _ = select.select([self._master], [], [], _RESYNC_SILENCE)
             if not readable:
+                self._give_up_incomplete()
                 continue
             try:
                 self._buffer += os.read(self._master, 4096)
             except OSError:
                 return
-            while True:
-                packet, used, _corrupt = decode(self.protocol, self._buffer)
-                del self._buffer[:used]
-                if packet is None:
-                    if used == 0:
-                        break
-                    continue
-                self._handle(packet)
+            self._take_packets()
+
+    def _take_packets(self) -> None:
+        while True:
+            packet, used = decode(self.protocol, self._buffer)
+            del self._buffer[:used]
+            if packet is None:
+                return
+            self._handle(packet)
+
+    def _give_up_incomplete(self) -> None:
+        """After a silence, an incomplete packet will not be completed: drop its first byte and look again."""
+        if self._buffer:
+            del self._buffer[:1]
+            self._take_packets()
 
     def _elapsed(self) -> float:
         now = time.monotonic()
@@ -175,84 +494,134 @@ class BusEmulator:
     def _handle(self, packet: Packet) -> None:
         elapsed = self._elapsed()
         silent = self.faults.silent_after is not None and elapsed >= self.faults.silent_after
-        for servo_id, after in self.faults.overload.items():
-            if elapsed >= after and servo_id in self.servos:
-                self._raise_overload(self.servos[servo_id])
-        replies = self._execute(packet)
+        self._raise_overloads(elapsed)
+        replies = self._corrupt(packet) if packet.corrupt else self._execute(packet)
         if silent or not replies:
             return
         if self.faults.delay:
             time.sleep(self.faults.delay)
         damaged = self.faults.corrupt_after is not None and elapsed >= self.faults.corrupt_after
-        for reply in replies:
+        due = time.monotonic()
+        for servo, reply in replies:
+            due += servo.return_delay()  # from the schedule, so that the sleeps' overshoots do not add up
+            time.sleep(max(0.0, due - time.monotonic()))
             self._status_count += 1
             if damaged or (self.faults.corrupt_every and self._status_count % self.faults.corrupt_every == 0):
-                reply = bytearray(reply)
-                reply[-1] ^= 0x5A  # the checksum or CRC no longer matches
-            os.write(self._master, bytes(reply))
+                reply = bytes(reply[:-1]) + bytes([reply[-1] ^ 0x5A])  # the checksum or CRC no longer matches
+            os.write(self._master, reply)
 
-    def _raise_overload(self, servo: EmulatedServo) -> None:
-        if self.protocol == 2:
-            servo.set("hardware_error_status", servo.get("hardware_error_status") | P2_OVERLOAD)
-        servo.set("torque_enable", 0)  # the firmware's shutdown on overload
-        servo.overloaded = True
+    def _raise_overloads(self, elapsed: float) -> None:
+        """Each overload fault once, when its time has come."""
+        for servo_id, after in self.faults.overload.items():
+            if elapsed >= after and servo_id not in self._overloaded:
+                self._overloaded.add(servo_id)
+                self.servos[servo_id].raise_overload()
 
-    def _present(self, servo_id: int) -> EmulatedServo | None:
-        return None if servo_id in self.faults.missing else self.servos.get(servo_id)
+    def _addressed(self, servo_id: int) -> list[EmulatedServo]:
+        """The answering servos an instruction to ``servo_id`` reaches (all of them for the broadcast ID)."""
+        return [
+            servo
+            for start_id, servo in self.servos.items()
+            if start_id not in self.faults.missing and servo_id in (BROADCAST, servo.id)
+        ]
 
-    def _status(self, servo: EmulatedServo, params: bytes = b"", error: int = 0) -> bytes:
-        if servo.overloaded:
-            error |= P1_OVERLOAD if self.protocol == 1 else P2_ALERT
-        return encode(self.protocol, servo.id, error, params, status=True)
+    def _status(self, servo: EmulatedServo, params: bytes = b"", error: int = 0, device: int | None = None) -> bytes:
+        """A status packet from ``servo`` (as ``device``, by default its ID): ``error`` with its alarm bits."""
+        device = servo.id if device is None else device
+        return encode(self.protocol, device, error | servo.alarm_bits(), params, status=True)
 
-    def _execute(self, p: Packet) -> list[bytes]:
-        code, params, target = p.instruction, p.params, p.id
-        if code == PING:
-            ids = sorted(self.servos) if target == BROADCAST else [target]
-            servos = [s for s in (self._present(i) for i in ids) if s is not None]
-            if self.protocol == 1:
-                return [self._status(s) for s in servos]
-            return [
-                self._status(s, s.get("model_number").to_bytes(2, "little") + bytes([s.get("firmware")]))
-                for s in servos
-            ]
-        if code == SYNC_WRITE:
-            self._sync_write(params)
+    def _corrupt(self, p: Packet) -> list[Reply]:
+        """A packet with a bad checksum or CRC: the checksum error from the servo its ID names, if it may answer."""
+        if p.id == BROADCAST:
             return []
-        if code == SYNC_READ and self.protocol == 2:
-            address, length = int.from_bytes(params[0:2], "little"), int.from_bytes(params[2:4], "little")
-            return [self._read_reply(s, address, length) for s in self._listed(params[4:])]
-        if code == BULK_READ:
-            return self._bulk_read(params)
-        servo = self._present(target)
-        if servo is None:
-            return []  # a broadcast Read or Write, or an absent ID: no status packet
-        if code == READ:
-            address, length = (
-                (params[0], params[1])
-                if self.protocol == 1
-                else (int.from_bytes(params[0:2], "little"), int.from_bytes(params[2:4], "little"))
-            )
-            return [self._read_reply(servo, address, length)]
-        if code == WRITE:
-            offset = 1 if self.protocol == 1 else 2
-            ok = servo.write(int.from_bytes(params[:offset], "little"), params[offset:])
-            return [self._status(servo, error=0 if ok else self._access_error())]
-        return [self._status(servo, error=_ERR_INSTRUCTION_P1 if self.protocol == 1 else _ERR_INSTRUCTION_P2)]
+        return [
+            (s, self._status(s, error=self.errors.checksum)) for s in self._addressed(p.id) if s.answers(p.instruction)
+        ]
 
-    def _access_error(self) -> int:
-        return 0x08 if self.protocol == 1 else _ERR_ACCESS_P2  # range error / access error
+    def _execute(self, p: Packet) -> list[Reply]:
+        if p.instruction in self._group:
+            return self._group[p.instruction](p.params)
+        run = self._single.get(p.instruction, self._unknown)
+        replies = []
+        for servo in self._addressed(p.id):
+            # the status carries the ID and obeys the Status Return Level the instruction found
+            device, answers = servo.id, (p.id != BROADCAST or p.instruction == PING) and servo.answers(p.instruction)
+            error, params = run(servo, p)
+            if answers:
+                replies.append((servo, self._status(servo, params, error, device)))
+        return replies
 
-    def _read_reply(self, servo: EmulatedServo, address: int, length: int) -> bytes:
+    def _unknown(self, servo: EmulatedServo, p: Packet) -> tuple[int, bytes]:
+        return self.errors.instruction, b""
+
+    def _ping(self, servo: EmulatedServo, p: Packet) -> tuple[int, bytes]:
+        if self.protocol == 1:
+            return 0, b""
+        return 0, servo.get("model_number").to_bytes(2, "little") + bytes([servo.get("firmware")])
+
+    def _address_and_rest(self, params: bytes) -> tuple[int, bytes]:
+        """The starting address (1 byte in 1.0, 2 in 2.0) and the parameters after it."""
+        width = 1 if self.protocol == 1 else 2
+        return int.from_bytes(params[:width], "little"), params[width:]
+
+    def _read(self, servo: EmulatedServo, p: Packet) -> tuple[int, bytes]:
+        address, rest = self._address_and_rest(p.params)
+        if len(rest) != (1 if self.protocol == 1 else 2):
+            return self.errors.length, b""
+        return self._read_reply(servo, address, int.from_bytes(rest, "little"))
+
+    def _read_reply(self, servo: EmulatedServo, address: int, length: int) -> tuple[int, bytes]:
         data = servo.read(address, length)
-        if data is None:
-            return self._status(servo, error=self._access_error())
-        return self._status(servo, data)
+        return (self.errors.access, b"") if data is None else (0, data)
 
-    def _listed(self, ids: bytes) -> list[EmulatedServo]:
-        return [s for s in (self._present(i) for i in ids) if s is not None]
+    def _write(self, servo: EmulatedServo, p: Packet) -> tuple[int, bytes]:
+        return servo.write(*self._address_and_rest(p.params)), b""
 
-    def _sync_write(self, params: bytes) -> None:
+    def _reg_write(self, servo: EmulatedServo, p: Packet) -> tuple[int, bytes]:
+        address, data = self._address_and_rest(p.params)
+        _, error = servo.check(address, data)
+        if not error:
+            servo.registered = (address, data)
+            servo.set("registered" if self.protocol == 1 else "registered_instruction", 1)
+        return error, b""
+
+    def _action(self, servo: EmulatedServo, p: Packet) -> tuple[int, bytes]:
+        if servo.registered is None:
+            return self.errors.instruction, b""
+        address, data = servo.registered
+        servo.registered = None
+        servo.set("registered" if self.protocol == 1 else "registered_instruction", 0)
+        return servo.write(address, data), b""
+
+    def _factory_reset(self, servo: EmulatedServo, p: Packet) -> tuple[int, bytes]:
+        """1.0 resets everything; 2.0 by option 0xFF (all; refused to the broadcast ID), 0x01 (but the ID), 0x02
+        (but the ID and baud rate)."""
+        if self.protocol == 1:
+            servo.factory_reset(keep=())
+            return 0, b""
+        keep = {b"\xff": (), b"\x01": ("id",), b"\x02": ("id", "baud_rate")}.get(p.params)
+        if keep is None:
+            return self.errors.range, b""
+        if p.id == BROADCAST and not keep:
+            return 0, b""
+        servo.factory_reset(keep)
+        return 0, b""
+
+    def _reboot(self, servo: EmulatedServo, p: Packet) -> tuple[int, bytes]:
+        servo.power_on()
+        return 0, b""
+
+    def _clear(self, servo: EmulatedServo, p: Packet) -> tuple[int, bytes]:
+        """Reset the multi-turn count: the position to within one turn, only while the shaft is still."""
+        if p.params != _CLEAR_KEY:
+            return self.errors.range, b""
+        if servo.get("moving"):
+            return P2_RESULT_FAIL, b""
+        servo.position %= 4096
+        servo.update()
+        return 0, b""
+
+    def _sync_write(self, params: bytes) -> list[Reply]:
         if self.protocol == 1:
             address, length, body = params[0], params[1], params[2:]
         else:
@@ -264,28 +633,53 @@ class BusEmulator:
         goals = {}
         for start in range(0, len(body), length + 1):
             servo_id, data = body[start], body[start + 1 : start + 1 + length]
-            servo = self._present(servo_id)
-            if servo is not None:
+            for servo in self._addressed(servo_id):
                 servo.write(address, data)
             if address == TABLES[self.protocol].field("goal_position").address:
                 goals[servo_id] = int.from_bytes(data, "little")
         if goals:
             self.goal_log.append((time.monotonic(), goals))
+        return []
 
-    def _bulk_read(self, params: bytes) -> list[bytes]:
-        replies = []
+    def _bulk_write(self, params: bytes) -> list[Reply]:
+        """(ID, address, length, data) blocks, 2-byte address and length."""
+        start = 0
+        while start + 5 <= len(params):
+            servo_id = params[start]
+            address = int.from_bytes(params[start + 1 : start + 3], "little")
+            length = int.from_bytes(params[start + 3 : start + 5], "little")
+            for servo in self._addressed(servo_id):
+                servo.write(address, params[start + 5 : start + 5 + length])
+            start += 5 + length
+        return []
+
+    def _sync_read(self, params: bytes) -> list[Reply]:
+        address, length = int.from_bytes(params[0:2], "little"), int.from_bytes(params[2:4], "little")
+        return self._reads([(servo_id, address, length) for servo_id in params[4:]])
+
+    def _bulk_read(self, params: bytes) -> list[Reply]:
         if self.protocol == 1:  # 0x00, then (length, id, address) triples
-            for start in range(1, len(params), 3):
-                length, servo_id, address = params[start : start + 3]
-                servo = self._present(servo_id)
-                if servo is not None:
-                    replies.append(self._read_reply(servo, address, length))
+            blocks = [(params[i + 1], params[i + 2], params[i]) for i in range(1, len(params) - 2, 3)]
         else:  # (id, address, length) with 2-byte address and length
-            for start in range(0, len(params), 5):
-                servo_id = params[start]
-                address = int.from_bytes(params[start + 1 : start + 3], "little")
-                length = int.from_bytes(params[start + 3 : start + 5], "little")
-                servo = self._present(servo_id)
-                if servo is not None:
-                    replies.append(self._read_reply(servo, address, length))
+            blocks = [
+                (
+                    params[i],
+                    int.from_bytes(params[i + 1 : i + 3], "little"),
+                    int.from_bytes(params[i + 3 : i + 5], "little"),
+                )
+                for i in range(0, len(params) - 4, 5)
+            ]
+        return self._reads(blocks)
+
+    def _reads(self, blocks: list[tuple[int, int, int]]) -> list[Reply]:
+        """One status per (ID, address, length), in order; an ID given twice is read once."""
+        replies, seen = [], set()
+        for servo_id, address, length in blocks:
+            if servo_id in seen:
+                continue
+            seen.add(servo_id)
+            for servo in self._addressed(servo_id):
+                if servo.answers(READ):
+                    error, data = self._read_reply(servo, address, length)
+                    replies.append((servo, self._status(servo, data, error)))
         return replies
