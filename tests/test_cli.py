@@ -84,7 +84,9 @@ def test_ik_in_the_body_frame_and_both_solutions(capsys):
 
 
 def test_gait_json_has_the_documented_shape(capsys):
-    document = run_json(capsys, "gait", "--gait", "tripod", "--speed", "0.02,-0.005", "--cycles", "2", "--json")
+    document = run_json(
+        capsys, "gait", "--gait", "tripod", "--speed", "0.02", "--lateral-speed", "-0.005", "--cycles", "2", "--json"
+    )
     assert document["rate_hz"] == 20.0
     assert document["legs"] == list(LEG_NAMES)
     samples = document["samples"]
@@ -107,10 +109,11 @@ def test_gait_plot_is_written(tmp_path):
     ("args", "fragments"),
     [
         (["gait", "--gait", "gallop"], ["invalid choice: 'gallop'", "wave"]),
-        (["gait", "--speed", "fast"], ["speed 'fast': not a list of numbers"]),
+        (["gait", "--speed", "fast"], ["--speed = 'fast': not a number"]),
+        (["gait", "--speed", "0.02,0.01"], ["--speed = '0.02,0.01': not a number"]),
         (["gait", "--cycle-time", "6.01"], ["cycle time 6.01 s", "whole number"]),
         (["gait", "--body-height", "0.5"], ["out of reach", "at t = 0.000 s"]),
-        (["gait", "--phase-offsets", "LF=0"], ["phase offsets need a duty factor"]),
+        (["gait", "--liftoff-phase", "LF=0"], ["custom gait (liftoff_phase) needs a duty factor"]),
         (["ik", "1,0,0"], ["leg LF", "out of reach", "reach"]),
         (["ik", "0.2,0"], ["need 3 comma-separated numbers"]),
         (["ik", "0.2,0,-0.1", "--leg", "XX"], ["invalid choice: 'XX'"]),

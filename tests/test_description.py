@@ -48,8 +48,8 @@ def test_missing_and_repeated_legs_are_named(tmp_path):
 
 
 def test_missing_key_and_broken_toml_and_absent_file(tmp_path):
-    text = default_robot_path().read_text().replace("kp = 0.2", "")
-    with pytest.raises(RobotDescriptionError, match=r"servo\.kp: required key is missing"):
+    text = default_robot_path().read_text().replace("stall_torque = 8.4", "")
+    with pytest.raises(RobotDescriptionError, match=r"servo\.stall_torque: required key is missing"):
         hexgait.load_robot(_write(tmp_path, text))
     with pytest.raises(RobotDescriptionError, match="not valid TOML"):
         hexgait.load_robot(_write(tmp_path, "name = "))

@@ -4,8 +4,10 @@ import numpy as np
 import pytest
 
 from hexgait.gait import GaitParameters, named_pattern
-from hexgait.simulation import DivergenceError, WalkSettings, _check_divergence, simulate_walk
+from hexgait.physics.simulation import DivergenceError, _check_divergence
+from hexgait.settings import WalkSettings
 from hexgait.terrain import parse_terrain
+from hexgait.walk import simulate_walk
 
 
 def _walk(robot, gait=None, **settings):
@@ -63,15 +65,12 @@ def test_friction_decides_a_moderate_slope(robot):
 def test_same_inputs_give_identical_results(robot):
     settings = WalkSettings(gait=GaitParameters(pattern=named_pattern("tripod")), terrain=parse_terrain("rough:0.03:5"))
     a, b = simulate_walk(robot, settings), simulate_walk(robot, settings)
-    timing = {"wall_time_s", "real_time_factor"}
-    assert {k: v for k, v in a.metrics.as_dict().items() if k not in timing} == {
-        k: v for k, v in b.metrics.as_dict().items() if k not in timing
-    }
+    assert a.metrics == b.metrics  # wall-clock time is not a metric: no filtering needed
     np.testing.assert_array_equal(a.recording.qpos, b.recording.qpos)
 
 
 def test_both_servo_models_walk(robot):
-    m = _walk(robot, servo_model="mx106").metrics
+    m = _walk(robot, servo="mx106").metrics
     assert not m.fell
     assert m.distance_m > 0.03
     assert m.peak_torque_nm <= robot.servo.torque_limit + 1e-9

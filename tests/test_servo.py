@@ -6,7 +6,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from hexgait.servo import add_servo, electrical_power, velocity_loop_gain
+from hexgait.physics.model import add_actuator
+from hexgait.servos.base import electrical_power
+from hexgait.servos.coppeliasim import velocity_loop_gain
+from hexgait.servos.registry import servo_law
 
 LINK_MASS, LINK_LENGTH = 0.3, 0.15
 
@@ -23,7 +26,7 @@ def _joint(robot, model, gravity=True, timestep=0.0005):
     geom = body.add_geom(type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[0.01, 0, 0], fromto=[0, 0, 0, LINK_LENGTH, 0, 0])
     geom.mass = LINK_MASS
     load = LINK_MASS * LINK_LENGTH**2 / 3
-    add_servo(spec, "j", "j", robot.servo, model, load)
+    add_actuator(spec, "j", servo_law(model, robot).motor(load))
     compiled = spec.compile()
     return compiled, mujoco.MjData(compiled)
 
@@ -71,7 +74,7 @@ def test_mx106_is_proportional_only_and_sags_under_load(robot):
 
 def test_coppeliasim_velocity_loop_reaches_its_target_in_about_one_coppeliasim_step(robot):
     load = LINK_MASS * LINK_LENGTH**2 / 3
-    time_constant = (robot.servo.armature + load) / velocity_loop_gain(robot.servo, load)
+    time_constant = (robot.servo.armature + load) / velocity_loop_gain(robot.servo.armature, load)
     assert time_constant == pytest.approx(0.005)
 
 

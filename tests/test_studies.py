@@ -27,7 +27,7 @@ def test_param_ranges_lists_and_types():
     assert parse_param("step_height=0.025,0.05") == ("step_height", [0.025, 0.05])
     assert parse_param("seed=0:4:5") == ("seed", [0, 1, 2, 3, 4])
     assert parse_param("gait=wave,tripod") == ("gait", ["wave", "tripod"])
-    with pytest.raises(HexgaitError, match="parameter 'height' does not exist; known parameters: gait"):
+    with pytest.raises(HexgaitError, match="parameter 'height' does not exist; available: gait"):
         parse_param("height=1,2")
     with pytest.raises(HexgaitError, match="parameter gait = 'gallop': choose from wave"):
         parse_param("gait=gallop")

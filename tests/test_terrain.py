@@ -4,6 +4,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from hexgait.physics.model import add_ground
 from hexgait.terrain import TerrainError, parse_terrain
 
 
@@ -11,7 +12,7 @@ def _ground_height(terrain, x, y):
     """Where MuJoCo's ground really is, by casting a ray down onto it."""
     spec = mujoco.MjSpec()
     spec.compiler.degree = False
-    terrain.add_to(spec, 1.0)
+    add_ground(spec, terrain)
     model = spec.compile()
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
@@ -72,7 +73,7 @@ def test_slope_rises_along_x():
 @pytest.mark.parametrize(
     ("text", "fragment"),
     [
-        ("lava", "is not valid; use flat, slope:DEG"),
+        ("lava", "is not valid; use flat | slope:DEG | rough:MAX_M[:SEED]"),
         ("slope:95", "must be in [0, 90)"),
         ("slope:steep", "slope angle 'steep' is not a number"),
         ("rough:-0.1", "maximum altitude -0.1 m must be in (0, 1]"),

@@ -1,7 +1,6 @@
 """Numbers a user can trust: studies that a rerun does not change, searches that do not mix, stored rows that are
 never reused by other code, a measured window that is exactly what it says, verdicts with stated tests."""
 
-import dataclasses
 import json
 import sqlite3
 import subprocess
@@ -12,7 +11,6 @@ import pytest
 
 from hexgait.fingerprint import source_fingerprint
 from hexgait.scenario import walk_settings
-from hexgait.simulation import simulate_walk
 from hexgait.studies import ResultsStore
 from hexgait.studies.grid import grid_points
 from hexgait.studies.paper.body_height import BodyHeight, near_optimal
@@ -22,6 +20,7 @@ from hexgait.studies.paper.slope import Slope
 from hexgait.studies.report import reproduce
 from hexgait.studies.runner import Execution, make_points, run_sweep
 from hexgait.studies.study import run_study
+from hexgait.walk import simulate_walk
 
 FAST = {"servo": "mx106", "settle_time": 0.2}  # the cheaper servo model, a short settling
 SERIAL = Execution(workers=1, progress=False)
@@ -150,7 +149,7 @@ def test_warmup_cycles_move_the_measured_window_by_whole_cycles(robot):
     for name in ("t", "q", "tau", "omega", "body_pos", "foot_force", "qpos"):
         np.testing.assert_array_equal(getattr(warm.recording, name), getattr(two.recording, name)[half:])
     assert warm.metrics.measured_time_s == pytest.approx(1.2)
-    assert warm.metrics.sim_time_s == two.metrics.sim_time_s  # the warm-up is walked, only not measured
+    assert warm.statistics.sim_time_s == two.statistics.sim_time_s  # the warm-up is walked, only not measured
     power = np.sqrt(np.mean(two.recording.power[half:] ** 2, axis=0)).sum()
     assert warm.metrics.sum_rms_power_w == pytest.approx(power, rel=1e-12)
 
@@ -170,9 +169,9 @@ def test_a_margin_that_cannot_be_computed_is_null_with_its_count(robot):
     steps = walk.settings.steps_per_tick
     airborne = walk.recording.foot_force.copy()
     airborne[steps * 3 - 1 : steps * 4] = 0.0  # no foot loaded at two control ticks (3 and 4)
-    recording = dataclasses.replace(walk.recording, foot_force=airborne)
-    assert _min_stability_margin(recording, steps, 1.0) == (None, 2)
-    margin, unsupported = _min_stability_margin(walk.recording, steps, 1.0)
+    rec = walk.recording
+    assert _min_stability_margin(rec.com, rec.foot_pos, airborne, steps, 1.0) == (None, 2)
+    margin, unsupported = _min_stability_margin(rec.com, rec.foot_pos, rec.foot_force, steps, 1.0)
     assert margin is not None and margin > 0 and unsupported == 0
 
 

@@ -11,9 +11,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from hexgait.description import JOINT_NAMES, LEG_NAMES
+from hexgait.description import JOINT_NAMES, JOINTS, LEG_NAMES
 from hexgait.kinematics import MassModel, center_of_mass, forward_kinematics, leg_to_body
-from hexgait.model import JOINTS, TORSO, build_scene
+from hexgait.physics.model import TORSO, build_scene
 from hexgait.scenario import walk_settings
 from hexgait.urdf import BASE_LINK, foot_name, link_name, robot_urdf, write_urdf
 

@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from hexgait.record import load_recording
+from hexgait.recording import load_recording
 
 FAST = ["--servo", "mx106", "--duration", "1", "--settle-time", "0.5"]  # a short walk on the cheaper servo model
 
@@ -96,11 +96,11 @@ def test_walk_renders_a_video_with_frames(tmp_path):
     ("args", "fragment"),
     [
         (["walk", "--terrain", "lava"], "terrain 'lava' is not valid"),
-        (["walk", "--friction", "-1"], "friction -1.0: must be in (0, 10]"),
+        (["walk", "--friction", "-1"], "--friction = '-1': must be a number in (0, 10]"),
         (["walk", "--body-height", "0.4"], "out of reach"),
         (["walk", "--timestep", "0.003"], "must be a whole number of steps"),
         (["walk", "--servo", "robotis"], "invalid choice: 'robotis'"),
-        (["walk", "--duration", "0"], "duration 0.0 s: must be > 0"),
+        (["walk", "--duration", "0"], "--duration = '0': must be a number in (0, 1000000] s"),
         (["walk", "--cycles", "2", "--duration", "3"], "give cycles or duration, not both"),
     ],
 )

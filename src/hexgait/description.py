@@ -1,9 +1,10 @@
 """The robot description: the single source of truth for geometry, masses, limits and servos.
 
-A description is a TOML file (see ``robots/eye_on_juliet.toml``) validated on load. Lengths are in metres, masses
-in kilograms; angles are written in degrees in the file, under keys that say so (``yaw_deg``,
-``joint_limits_deg``), and converted to radians here. Everything downstream — kinematics, the physics model, the
-hardware driver — is derived from the :class:`RobotDescription` this module returns.
+A robot is a folder (see ``robots/eye_on_juliet/``): ``robot.toml``, validated on load, a ``README.md`` that gives
+the provenance of every number, and a ``CHANGELOG.md``. Lengths are in metres, masses in kilograms; angles are
+written in degrees in the file, under keys that say so (``yaw_deg``, ``joint_limits_deg``), and converted to radians
+here. Every number must be finite and within a physical range. Everything downstream — kinematics, the servo laws,
+the physics model, the hardware driver — is derived from the :class:`RobotDescription` this module returns.
 
 Frames: the body frame has its origin at the centre of the body's underside, x forward, y left, z up; the
 *body height* of a gait is the height of this origin above the ground. Each leg frame has its origin on the coxa
@@ -21,7 +22,7 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from hexgait.errors import HexgaitError, RobotDescriptionError
+from hexgait.errors import RobotDescriptionError
 
 LEG_NAMES: tuple[str, ...] = ("LF", "LM", "LR", "RF", "RM", "RR")
 """The six legs, left/right × front/middle/rear, in the order every per-leg array uses."""
@@ -29,7 +30,17 @@ LEG_NAMES: tuple[str, ...] = ("LF", "LM", "LR", "RF", "RM", "RR")
 JOINT_NAMES: tuple[str, ...] = ("coxa", "femur", "tibia", "tarsus")
 """The four joints of a leg, from the body to the foot; joint k drives the link of the same name."""
 
+
+def joint_name(leg: str, joint: str) -> str:
+    """Name of a joint (in the MuJoCo model, the URDF and the servo map), e.g. ``LF_femur``."""
+    return f"{leg}_{joint}"
+
+
+JOINTS: tuple[str, ...] = tuple(joint_name(leg, joint) for leg in LEG_NAMES for joint in JOINT_NAMES)
+"""The 24 joints in the order of every per-joint array: legs in LEG_NAMES order, joints coxa to tarsus."""
+
 _ROBOTS_DIR = Path(__file__).parent / "robots"
+ROBOT_FILE = "robot.toml"  # the description inside a robot's folder
 
 
 class _Section(BaseModel):
@@ -48,8 +59,23 @@ class _Section(BaseModel):
         return data
 
 
-LengthM = Annotated[float, Field(gt=0.0, le=10.0)]
-MassKg = Annotated[float, Field(gt=0.0, le=1000.0)]
+_FINITE: dict[str, Any] = {"strict": True, "allow_inf_nan": False}  # a TOML integer or float: no bool, no inf/nan
+
+Whole = Annotated[int, Field(strict=True)]
+LengthM = Annotated[float, Field(gt=0.0, le=10.0, **_FINITE)]
+MassKg = Annotated[float, Field(gt=0.0, le=1000.0, **_FINITE)]
+Coordinate = Annotated[float, Field(ge=-10.0, le=10.0, **_FINITE)]
+AngleDeg = Annotated[float, Field(ge=-360.0, le=360.0, **_FINITE)]
+YawDeg = Annotated[float, Field(ge=-180.0, le=180.0, **_FINITE)]
+ServoSize = Annotated[float, Field(gt=0.0, le=1.0, **_FINITE)]
+GearRatio = Annotated[float, Field(ge=1.0, le=1e4, **_FINITE)]
+Volts = Annotated[float, Field(gt=0.0, le=1000.0, **_FINITE)]
+TorqueNm = Annotated[float, Field(gt=0.0, le=1000.0, **_FINITE)]
+Amperes = Annotated[float, Field(ge=1e-3, le=1000.0, **_FINITE)]
+Rpm = Annotated[float, Field(gt=0.0, le=1e5, **_FINITE)]
+RotorInertia = Annotated[float, Field(gt=0.0, le=1e-2, **_FINITE)]  # kg·m² at the motor shaft
+FrictionNm = Annotated[float, Field(ge=0.0, le=100.0, **_FINITE)]
+Gain = Annotated[float, Field(ge=0.0, le=1e9, **_FINITE)]
 
 
 class BodySection(_Section):
@@ -61,7 +87,7 @@ class BodySection(_Section):
     height: LengthM
 
 
-AngleRangeDeg = tuple[float, float]
+AngleRangeDeg = tuple[AngleDeg, AngleDeg]
 
 
 class JointLimitsSection(_Section):
@@ -90,7 +116,7 @@ class LinkMassSection(_Section):
     tarsus: MassKg
 
 
-TickRange = tuple[int, int]
+TickRange = tuple[Whole, Whole]
 
 
 class LegTemplateSection(_Section):
@@ -105,8 +131,8 @@ class LegTemplateSection(_Section):
     link_radius: LengthM
     link_mass: LinkMassSection
     joint_limits_deg: JointLimitsSection
-    directions: tuple[int, int, int, int]
-    zero_ticks: tuple[int, int, int, int]
+    directions: tuple[Whole, Whole, Whole, Whole]
+    zero_ticks: tuple[Whole, Whole, Whole, Whole]
     tick_limits: tuple[TickRange, TickRange, TickRange, TickRange]
 
     @model_validator(mode="after")
@@ -130,10 +156,10 @@ def _check_mapping(
 class MountSection(_Section):
     """Where a leg's coxa axis meets the body, in the body frame, and the leg's yaw at q1 = 0."""
 
-    x: float = Field(ge=-10.0, le=10.0)
-    y: float = Field(ge=-10.0, le=10.0)
-    z: float = Field(ge=-10.0, le=10.0)
-    yaw_deg: float = Field(ge=-180.0, le=180.0)
+    x: Coordinate
+    y: Coordinate
+    z: Coordinate
+    yaw_deg: YawDeg
 
 
 class LegSection(_Section):
@@ -142,42 +168,45 @@ class LegSection(_Section):
 
     name: Literal["LF", "LM", "LR", "RF", "RM", "RR"]
     mount: MountSection
-    servo_ids: tuple[int, int, int, int]
+    servo_ids: tuple[Whole, Whole, Whole, Whole]
     coxa: LengthM | None = None
     femur: LengthM | None = None
     tibia: LengthM | None = None
     tarsus: LengthM | None = None
     link_mass: LinkMassSection | None = None
     joint_limits_deg: JointLimitsSection | None = None
-    directions: tuple[int, int, int, int] | None = None
-    zero_ticks: tuple[int, int, int, int] | None = None
+    directions: tuple[Whole, Whole, Whole, Whole] | None = None
+    zero_ticks: tuple[Whole, Whole, Whole, Whole] | None = None
     tick_limits: tuple[TickRange, TickRange, TickRange, TickRange] | None = None
 
 
 class ServoSection(_Section):
-    """The servo model every joint uses, with its limits and position-controller gains."""
+    """The servo every joint uses: its datasheet, and the torque and speed limits it is run at."""
 
     model: str
     mass: MassKg
-    size: tuple[float, float, float]
-    torque_limit: float = Field(gt=0.0)
-    speed_limit_rpm: float = Field(gt=0.0)
-    kp: float = Field(ge=0.0)
-    ki: float = Field(ge=0.0)
-    kd: float = Field(ge=0.0)
-    gear_ratio: float = Field(gt=0.0)
-    voltage: float = Field(gt=0.0)
-    stall_torque: float = Field(gt=0.0)
-    stall_current: float = Field(gt=0.0)
-    no_load_speed_rpm: float = Field(gt=0.0)
-    rotor_inertia: float = Field(gt=0.0)
-    friction: float = Field(ge=0.0)
-    firmware_p_gain: float = Field(gt=0.0)
+    size: tuple[ServoSize, ServoSize, ServoSize]
+    gear_ratio: GearRatio
+    voltage: Volts
+    stall_torque: TorqueNm
+    stall_current: Amperes
+    no_load_speed_rpm: Rpm
+    rotor_inertia: RotorInertia
+    friction: FrictionNm
+    torque_limit: TorqueNm
+    speed_limit_rpm: Rpm
 
     @model_validator(mode="after")
-    def _positive_size(self) -> ServoSection:
-        if min(self.size) <= 0.0:
-            raise ValueError(f"size = {list(self.size)}: every dimension must be > 0 (metres)")
+    def _limits_within_the_datasheet(self) -> ServoSection:
+        if self.torque_limit > self.stall_torque:
+            raise ValueError(
+                f"torque_limit = {self.torque_limit}: a servo cannot exceed its stall torque ({self.stall_torque} N·m)"
+            )
+        if self.speed_limit_rpm > self.no_load_speed_rpm:
+            raise ValueError(
+                f"speed_limit_rpm = {self.speed_limit_rpm}: a servo cannot exceed its no-load speed "
+                f"({self.no_load_speed_rpm} rpm)"
+            )
         return self
 
 
@@ -185,9 +214,9 @@ class RobotFile(_Section):
     """The whole description file."""
 
     name: str
-    provenance: str = ""
     body: BodySection
     servo: ServoSection
+    servo_laws: dict[str, dict[str, Gain]]
     leg: LegTemplateSection
     legs: list[LegSection]
 
@@ -263,16 +292,11 @@ class Body:
 
 @dataclass(frozen=True)
 class Servo:
-    """The joint servo: limits in SI units (N·m, rad/s) and the gains of its position controller."""
+    """The joint servo: its datasheet and its limits, in SI units (N·m, rad/s, V, A, kg·m²)."""
 
     model: str
     mass: float
     size: tuple[float, float, float]
-    torque_limit: float
-    speed_limit: float
-    kp: float
-    ki: float
-    kd: float
     gear_ratio: float
     voltage: float
     stall_torque: float
@@ -280,7 +304,8 @@ class Servo:
     no_load_speed: float
     rotor_inertia: float
     friction: float
-    firmware_p_gain: float
+    torque_limit: float
+    speed_limit: float
 
     @property
     def torque_constant(self) -> float:
@@ -305,14 +330,23 @@ class Servo:
 
 @dataclass(frozen=True)
 class RobotDescription:
-    """A validated robot: body, servo and the six legs in :data:`LEG_NAMES` order."""
+    """A validated robot: body, servo, the gains of each servo law (law name → gain name → value, checked by the
+    law when it is used), and the six legs in :data:`LEG_NAMES` order. ``source`` is the ``robot.toml`` read."""
 
     name: str
-    provenance: str
     body: Body
     servo: Servo
+    servo_laws: dict[str, dict[str, float]]
     legs: tuple[Leg, ...]
     source: Path | None = None
+
+    @property
+    def provenance(self) -> Path | None:
+        """The README beside the description, which says where every number comes from (None if absent)."""
+        if self.source is None:
+            return None
+        readme = self.source.parent / "README.md"
+        return readme if readme.is_file() else None
 
     @property
     def mass(self) -> float:
@@ -320,25 +354,29 @@ class RobotDescription:
         legs = sum(sum(leg.link_mass) + len(JOINT_NAMES) * self.servo.mass for leg in self.legs)
         return self.body.mass + legs
 
-    def leg_index(self, name: str) -> int:
-        """Index of a leg in :data:`LEG_NAMES` order; an unknown name raises with the valid ones."""
-        if name not in LEG_NAMES:
-            raise HexgaitError(f"leg {name!r} does not exist; available legs: {', '.join(LEG_NAMES)}")
-        return LEG_NAMES.index(name)
-
     def joint_limits(self) -> np.ndarray:
         """Joint limits of all legs, shape (6, 4, 2), in rad."""
         return np.array([leg.joint_limits for leg in self.legs], dtype=float)
 
 
 def default_robot_path() -> Path:
-    """The description shipped with hexgait: an approximation of the paper's robot."""
-    return _ROBOTS_DIR / "eye_on_juliet.toml"
+    """The description shipped with hexgait: an approximation of the paper's robot (its ``robot.toml``)."""
+    return _ROBOTS_DIR / "eye_on_juliet" / ROBOT_FILE
+
+
+def robot_file(path: str | Path | None = None) -> Path:
+    """The ``robot.toml`` a path names: the file itself, or the one in a robot's folder; ``None`` is the default."""
+    path = Path(path) if path is not None else default_robot_path()
+    return path / ROBOT_FILE if path.is_dir() else path
 
 
 def load_robot(path: str | Path | None = None) -> RobotDescription:
-    """Read and validate a robot description; ``None`` loads :func:`default_robot_path`."""
-    path = Path(path) if path is not None else default_robot_path()
+    """Read and validate a robot description: a robot's folder or its ``robot.toml``; ``None`` loads
+    :func:`default_robot_path`."""
+    folder = Path(path) if path is not None else None
+    path = robot_file(path)
+    if folder is not None and folder.is_dir() and not path.is_file():
+        raise RobotDescriptionError(f"robot folder {str(folder)!r} has no {ROBOT_FILE}")
     try:
         raw = tomllib.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
@@ -368,7 +406,7 @@ def _first_problem(exc: ValidationError) -> str:
 
 
 def _resolve(parsed: RobotFile, source: Path) -> RobotDescription:
-    by_name = {leg.name: leg for leg in parsed.legs}
+    by_name: dict[str, LegSection] = {leg.name: leg for leg in parsed.legs}
     template = parsed.leg
     legs = []
     for name in LEG_NAMES:
@@ -411,13 +449,13 @@ def _resolve(parsed: RobotFile, source: Path) -> RobotDescription:
     rpm = 2.0 * math.pi / 60.0
     return RobotDescription(
         name=parsed.name,
-        provenance=parsed.provenance,
         body=Body(**parsed.body.model_dump()),
         servo=Servo(
             **servo.model_dump(exclude={"speed_limit_rpm", "no_load_speed_rpm"}),
             speed_limit=servo.speed_limit_rpm * rpm,
             no_load_speed=servo.no_load_speed_rpm * rpm,
         ),
+        servo_laws={law: dict(gains) for law, gains in parsed.servo_laws.items()},
         legs=tuple(legs),
         source=source,
     )

@@ -1,8 +1,21 @@
-"""Exceptions for mistakes a user can make. The command line prints them as one line, `error: …`."""
+"""Exceptions for mistakes a user can make and for faults of the machine. The command line prints either as one
+line, `error: …`: a mistake exits with status 2, a fault with status 1."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
 
 
 class HexgaitError(Exception):
     """A user's mistake: a bad value, file or request. The message names the value and what is allowed."""
+
+
+class UnknownNameError(HexgaitError):
+    """A name that is not one of the known ones: a gait, a leg, a terrain kind, a servo law, a study, …"""
+
+    def __init__(self, kind: str, value: object, choices: Iterable[str]) -> None:
+        self.kind, self.value, self.choices = kind, value, tuple(choices)
+        super().__init__(f"{kind} {value!r} does not exist; available: {', '.join(self.choices)}")
 
 
 class RobotDescriptionError(HexgaitError):

@@ -1,10 +1,11 @@
-"""What a walk is judged by, computed from its recording over the measured window (after settling).
+"""What a walk is judged by, computed from its recording over the measured window (after settling and warm-up).
+Physical quantities only: what the run cost the computer is :class:`~hexgait.physics.simulation.RunStatistics`.
 
 With τ_j, ω_j the torque and speed of motor j sampled every physics step dt over a window of duration T:
 
 - ``sum_rms_power_w`` (the paper's metric) = Σ_j sqrt(mean_t (τ_j ω_j)²)
 - ``energy_j`` = Σ_t Σ_j |τ_j ω_j| dt; ``positive_work_j`` = Σ_t Σ_j max(τ_j ω_j, 0) dt
-- ``electrical_energy_j`` = Σ_t Σ_j max(P_j, 0) dt with P = I² R + Ke I ω, I = τ / Kt (:mod:`hexgait.servo`);
+- ``electrical_energy_j`` = Σ_t Σ_j max(P_j, 0) dt with P = I² R + Ke I ω, I = τ / Kt (:mod:`hexgait.servos.base`);
   power the servos would regenerate is taken as lost, as in the MX-106's driver
 - ``cost_of_transport`` = energy / (m g d), ``electrical_cost_of_transport`` likewise; null when d ≤ 1 mm
 - ``distance_m`` d: displacement of the body along the commanded direction (the body's x axis if V = 0) at the
@@ -19,23 +20,20 @@ With τ_j, ω_j the torque and speed of motor j sampled every physics step dt ov
   whole robot slid: its body ended more than 20 mm + 25 % of the commanded travel away from where the commanded
   (V, ω_z) would have taken it (``body_slide_m`` is that distance, in the terrain plane)
 - ``collisions``: self-collisions, counted as the times a contact between two robot parts begins
-- ``sim_time_s``, ``physics_steps``: the whole run, settling included; ``wall_time_s``; ``real_time_factor``
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
+from hexgait.description import RobotDescription
 from hexgait.gait import GaitParameters, stability_margin
-from hexgait.servo import electrical_power
-
-if TYPE_CHECKING:  # the simulation imports this module
-    from hexgait.model import Scene
-    from hexgait.simulation import Recording
+from hexgait.recording import Recording
+from hexgait.servos.base import electrical_power
 
 GRAVITY = 9.81  # m/s², as in the MuJoCo model
 FALL_TILT = math.radians(45.0)
@@ -70,54 +68,48 @@ class Metrics:
     body_slide_m: float
     collisions: int
     measured_time_s: float
-    sim_time_s: float
-    physics_steps: int
-    wall_time_s: float
-    real_time_factor: float
 
     def as_dict(self) -> dict[str, Any]:
         """The metrics as a plain dict, in field order."""
         return asdict(self)
 
 
-def compute_metrics(
-    scene: Scene,
-    recording: Recording,
-    gait: GaitParameters,
-    steps_per_tick: int,
-    wall_time: float,
-    total_steps: int,
-) -> Metrics:
-    """The metrics of a recorded walk."""
-    robot = scene.robot
-    dt = scene.timestep
+def compute_metrics(recording: Recording, robot: RobotDescription, gait: GaitParameters) -> Metrics:
+    """The metrics of a simulated walk's recording: the robot it walked and the gait it was commanded."""
+    body_pos, body_quat = _measured(recording.body_pos, "body_pos"), _measured(recording.body_quat, "body_quat")
+    com, foot_pos = _measured(recording.com, "com"), _measured(recording.foot_pos, "foot_pos")
+    foot_force = _measured(recording.foot_force, "foot_force")
+    self_contacts = _measured(recording.self_contacts, "self_contacts")
+    body_ground = _measured(recording.body_ground_contacts, "body_ground_contacts")
+    dt = recording.dt
     window = len(recording.t) * dt
     power = recording.power
     electrical = electrical_power(recording.tau, recording.omega, robot.servo)
     energy = float(np.abs(power).sum() * dt)
     electrical_energy = float(np.clip(electrical, 0.0, None).sum() * dt)
     weight = robot.mass * GRAVITY
-    normal = scene.terrain.normal
+    normal = recording.ground_normal
 
-    start = _rotation(recording.body_quat[0])
+    start = _rotation(body_quat[0])
     velocity = np.array([*gait.velocity, 0.0])
     direction_body = velocity / np.linalg.norm(velocity) if np.any(velocity) else np.array([1.0, 0.0, 0.0])
     direction = start @ direction_body
     across = start @ np.cross([0.0, 0.0, 1.0], direction_body)
-    displacement = recording.body_pos[-1] - recording.body_pos[0]
+    displacement = body_pos[-1] - body_pos[0]
     distance = float(displacement @ direction)
     commanded = start @ _commanded_displacement(gait, window)
     body_slide = displacement - commanded
     body_slide = float(np.linalg.norm(body_slide - (body_slide @ normal) * normal))
-    foot_slide = _max_slip(recording, LOAD_SHARE * weight, normal)
+    foot_slide = _max_slip(foot_force, foot_pos, LOAD_SHARE * weight, normal)
     body_slid = body_slide > BODY_SLIDE_LIMIT + BODY_SLIDE_SHARE * float(np.linalg.norm(commanded))
 
     def per_metre(joules: float) -> float | None:
         return joules / (weight * distance) if distance > _MIN_DISTANCE else None
 
-    sim_time = total_steps * dt
     limit = robot.servo.torque_limit
-    margin, unsupported = _min_stability_margin(recording, steps_per_tick, LOAD_SHARE * weight)
+    margin, unsupported = _min_stability_margin(
+        com, foot_pos, foot_force, recording.steps_per_tick, LOAD_SHARE * weight
+    )
     return Metrics(
         sum_rms_power_w=float(np.sqrt(np.mean(power**2, axis=0)).sum()),
         energy_j=energy,
@@ -127,22 +119,18 @@ def compute_metrics(
         electrical_cost_of_transport=per_metre(electrical_energy),
         distance_m=distance,
         lateral_deviation_m=float(abs(displacement @ across)),
-        heading_change_deg=math.degrees(_heading_change(start, _rotation(recording.body_quat[-1]), normal)),
+        heading_change_deg=math.degrees(_heading_change(start, _rotation(body_quat[-1]), normal)),
         mean_speed_mps=distance / window,
         peak_torque_nm=float(np.abs(recording.tau).max()),
         torque_saturation_fraction=float(np.mean(np.abs(recording.tau) >= 0.999 * limit)),
         min_stability_margin_m=margin,
         unsupported_ticks=unsupported,
-        fell=_fell(recording, normal),
+        fell=_fell(body_ground, body_quat, normal),
         slipped=foot_slide > SLIP_LIMIT or body_slid,
         max_slip_m=foot_slide,
         body_slide_m=body_slide,
-        collisions=int(np.count_nonzero(np.diff((recording.self_contacts > 0).astype(int), prepend=0) == 1)),
+        collisions=int(np.count_nonzero(np.diff((self_contacts > 0).astype(int), prepend=0) == 1)),
         measured_time_s=window,
-        sim_time_s=sim_time,
-        physics_steps=total_steps,
-        wall_time_s=wall_time,
-        real_time_factor=sim_time / wall_time if wall_time > 0 else math.inf,
     )
 
 
@@ -171,32 +159,38 @@ def _heading_change(start: np.ndarray, end: np.ndarray, normal: np.ndarray) -> f
     return math.atan2(float(normal @ np.cross(a, b)), float(a @ b))
 
 
-def _min_stability_margin(recording: Recording, steps_per_tick: int, load: float) -> tuple[float | None, int]:
+def _measured(array: np.ndarray | None, name: str) -> np.ndarray:
+    """A series the metrics need; a recording without it (a hardware log) cannot be judged by them."""
+    if array is None:
+        raise ValueError(f"the recording has no {name}: the walk's metrics need the simulated body and feet")
+    return array
+
+
+def _min_stability_margin(
+    com: np.ndarray, foot_pos: np.ndarray, foot_force: np.ndarray, steps_per_tick: int, load: float
+) -> tuple[float | None, int]:
     """(smallest margin over the control ticks or None, number of ticks with no loaded foot)."""
-    ticks = range(steps_per_tick - 1, len(recording.t), steps_per_tick)
-    margins = [
-        stability_margin(recording.com[i, :2], recording.foot_pos[i, recording.foot_force[i] >= load, :2])
-        for i in ticks
-    ]
+    ticks = range(steps_per_tick - 1, len(com), steps_per_tick)
+    margins = [stability_margin(com[i, :2], foot_pos[i, foot_force[i] >= load, :2]) for i in ticks]
     unsupported = sum(m == -math.inf for m in margins)
     return (None if unsupported or not margins else float(min(margins))), unsupported
 
 
-def _fell(recording: Recording, normal: np.ndarray) -> bool:
-    if np.any(recording.body_ground_contacts > 0):
+def _fell(body_ground_contacts: np.ndarray, body_quat: np.ndarray, normal: np.ndarray) -> bool:
+    if np.any(body_ground_contacts > 0):
         return True
-    up = np.array([_rotation(q)[:, 2] for q in recording.body_quat[:: max(1, len(recording.t) // 400)]])
+    up = np.array([_rotation(q)[:, 2] for q in body_quat[:: max(1, len(body_quat) // 400)]])
     return bool(np.any(up @ normal < math.cos(FALL_TILT)))
 
 
-def _max_slip(recording: Recording, load: float, normal: np.ndarray) -> float:
+def _max_slip(foot_force: np.ndarray, foot_pos: np.ndarray, load: float, normal: np.ndarray) -> float:
     """Largest slide of a loaded foot over one contact, in the terrain plane, m."""
     largest = 0.0
-    for leg in range(recording.foot_force.shape[1]):
-        loaded = (recording.foot_force[:, leg] >= load).astype(int)
+    for leg in range(foot_force.shape[1]):
+        loaded = (foot_force[:, leg] >= load).astype(int)
         edges = np.flatnonzero(np.diff(np.concatenate([[0], loaded, [0]])))
         for begin, end in zip(edges[::2], edges[1::2], strict=True):
-            slide = recording.foot_pos[end - 1, leg] - recording.foot_pos[begin, leg]
+            slide = foot_pos[end - 1, leg] - foot_pos[begin, leg]
             slide -= (slide @ normal) * normal
             largest = max(largest, float(np.linalg.norm(slide)))
     return largest

@@ -1,6 +1,6 @@
 """The robot as URDF, the format of ROS, Pinocchio and yourdfpy, generated from the robot description.
 
-The tree is the MuJoCo model's (:mod:`hexgait.model`) without the floating base: a root link ``base_link`` (the
+The tree is the MuJoCo model's (:mod:`hexgait.physics.model`) without the floating base: a root link ``base_link`` (the
 body, in the body frame: origin at the centre of the body's underside, x forward, y left, z up), then for each leg
 a chain of revolute joints ``{leg}_coxa`` → ``{leg}_femur`` → ``{leg}_tibia`` → ``{leg}_tarsus``, each moving the
 link ``{leg}_{joint}_link``, and a fixed frame ``{leg}_foot`` at the foot tip of the kinematics
@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hexgait.description import JOINT_NAMES, Leg, RobotDescription, Servo
+from hexgait.description import JOINT_NAMES, Leg, RobotDescription, Servo, joint_name
 
 BASE_LINK = "base_link"
 _MATERIALS = {  # the MuJoCo model's colours
@@ -41,11 +41,6 @@ _MATERIALS = {  # the MuJoCo model's colours
 }
 _ALONG_X = (0.0, math.pi / 2, 0.0)  # rpy turning a URDF cylinder's z axis onto the link's x axis
 _LEVEL = (0.0, 0.0, 0.0)
-
-
-def joint_name(leg: str, joint: str) -> str:
-    """Name of a joint, e.g. ``LF_femur``: the name :func:`hexgait.model.joint_name` gives it in MuJoCo."""
-    return f"{leg}_{joint}"
 
 
 def link_name(leg: str, joint: str) -> str:
@@ -114,7 +109,9 @@ class _Shape:
 
     def solid(self) -> _Solid:
         """The solid of a box with mass."""
-        moments = _box_moments(self.mass, self.dimensions["size"])
+        size = self.dimensions["size"]
+        assert isinstance(size, tuple)  # a box's size is its three edges
+        moments = _box_moments(self.mass, size)
         return _Solid(self.mass, np.array(self.xyz), _rotation(self.rpy), moments)
 
 
@@ -229,8 +226,8 @@ def _add_link(root: ET.Element, name: str, shapes: list[_Shape], structure: list
 def _combine(solids: list[_Solid]) -> tuple[float, np.ndarray, np.ndarray]:
     """Mass (kg), centre of mass (m) and inertia tensor about it (kg·m²) of rigidly joined solids, in their link's
     frame: each solid's tensor turned into the link's axes and moved to the common centre (parallel axes)."""
-    mass = sum(s.mass for s in solids)
-    centre = sum(s.mass * s.centre for s in solids) / mass
+    mass = float(sum(s.mass for s in solids))
+    centre = np.sum([s.mass * s.centre for s in solids], axis=0) / mass
     tensor = np.zeros((3, 3))
     for s in solids:
         offset = s.centre - centre

@@ -8,20 +8,13 @@ from typing import Any
 
 import numpy as np
 
-from hexgait.cli.arguments import add_json_option, add_robot_option, number, numbers
+from hexgait.cli.arguments import add_json_option, add_robot_option
+from hexgait.cli.options import add_parameter_options, parameter_options
 from hexgait.cli.output import emit_json
 from hexgait.description import LEG_NAMES, load_robot
-from hexgait.errors import HexgaitError
-from hexgait.gait import (
-    GAIT_NAMES,
-    GaitGenerator,
-    GaitParameters,
-    GaitTrajectory,
-)
+from hexgait.gait import GaitGenerator, GaitTrajectory
 from hexgait.kinematics.leg import JOINT_SYMBOLS
 from hexgait.scenario import gait_parameters
-
-_DEFAULTS = GaitParameters()
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -34,55 +27,18 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 
 def add_gait_options(parser: argparse.ArgumentParser) -> None:
-    """The options of every command that runs a gait; read them back with :func:`gait_parameters`."""
-    d = _DEFAULTS
-    group = parser.add_argument_group("gait (SI units)")
-    group.add_argument("--gait", choices=GAIT_NAMES, help="named gait (default wave)")
-    group.add_argument("--duty-factor", metavar="B", help="β = s / T in (0, 1) (default: the gait's own)")
-    group.add_argument(
-        "--phase-offsets",
-        metavar="LEG=PHASE,...",
-        help="custom gait: each leg's lift-off phase in [0, 1), e.g. LF=0,LM=0.5,...; needs --duty-factor",
-    )
-    group.add_argument("--cycle-time", metavar="T", help=f"cycle time T, s (default {d.cycle_time})")
-    group.add_argument("--speed", metavar="VX[,VY]", help=f"body velocity, m/s (default {d.velocity[0]})")
-    group.add_argument("--yaw-rate", metavar="W", help=f"body yaw rate ω_z, rad/s (default {d.yaw_rate})")
-    group.add_argument("--body-height", metavar="H", help=f"body underside above ground, m (default {d.body_height})")
-    group.add_argument("--foot-radius", metavar="R", help=f"home foot circle radius, m (default {d.foot_radius})")
-    group.add_argument("--step-height", metavar="S", help=f"transfer apex height, m (default {d.step_height})")
-    group.add_argument("--rate", metavar="F", help=f"control rate f, Hz (default {d.rate})")
-    group.add_argument("--solution", type=int, choices=(1, 2), help=f"IK branch (default {d.solution})")
-    group.add_argument("--cycles", metavar="N", help="whole gait cycles (default 1)")
+    """The options of every command that runs a gait; read them back with :func:`gait_options`."""
+    add_parameter_options(parser, "gait")
 
 
 def gait_options(args: argparse.Namespace) -> dict[str, Any]:
     """The scenario parameters given by the options of :func:`add_gait_options` (those not given are absent)."""
-    params: dict[str, Any] = {name: getattr(args, name) for name in ("gait", "solution") if getattr(args, name)}
-    if args.duty_factor is not None:
-        params["duty_factor"] = number(args.duty_factor, "duty factor")
-    if args.phase_offsets is not None:
-        params["phase_offsets"] = args.phase_offsets
-    if args.speed is not None:
-        speed = numbers(args.speed, (1, 2), "speed")
-        params["speed"] = speed[0]
-        params["lateral_speed"] = speed[1] if len(speed) == 2 else 0.0
-    for option in ("cycle_time", "yaw_rate", "body_height", "foot_radius", "step_height", "rate"):
-        text = getattr(args, option)
-        if text is not None:
-            params[option] = number(text, option.replace("_", " "))
-    if args.cycles is not None:
-        params["cycles"] = cycles(args)
-    return params
+    return parameter_options(args, "gait")
 
 
 def cycles(args: argparse.Namespace) -> int:
-    """The --cycles option as a whole number >= 1 (1 when not given)."""
-    if args.cycles is None:
-        return 1
-    value = number(args.cycles, "cycles")
-    if value != int(value) or value < 1:
-        raise HexgaitError(f"cycles {args.cycles!r}: must be a whole number >= 1")
-    return int(value)
+    """The --cycles option (1 when not given)."""
+    return int(gait_options(args).get("cycles", 1))
 
 
 def trajectory_summary(trajectory: GaitTrajectory) -> dict[str, Any]:

@@ -106,7 +106,7 @@ def run_hw_walk(args: argparse.Namespace) -> None:
         bus.close()
     if args.record:
         from hexgait import __version__
-        from hexgait.model import JOINTS
+        from hexgait.description import JOINTS
 
         path = Path(args.record)
         path.parent.mkdir(parents=True, exist_ok=True)

@@ -58,7 +58,7 @@ def run_ik(args: argparse.Namespace) -> None:
 
 def run_fk(args: argparse.Namespace) -> None:
     geometry = LegGeometry.from_robot(load_robot(args.robot))
-    leg = int(geometry.indices(args.leg))
+    leg = geometry.indices(args.leg)
     q = np.array(numbers(args.angles, 4, "joint angles"))
     limits = geometry.limits[leg]
     for k, (angle, (low, high)) in enumerate(zip(q, limits, strict=True)):

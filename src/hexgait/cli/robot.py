@@ -22,10 +22,12 @@ def describe(robot: RobotDescription) -> dict[str, Any]:
     servo = robot.servo
     return {
         "name": robot.name,
-        "provenance": robot.provenance,
+        "source": None if robot.source is None else str(robot.source),
+        "provenance": None if robot.provenance is None else str(robot.provenance),
         "mass": robot.mass,
         "body": vars(robot.body),
         "servo": vars(servo),
+        "servo_laws": robot.servo_laws,
         "legs": [
             {
                 "name": leg.name,
@@ -50,7 +52,11 @@ def run(args: argparse.Namespace) -> None:
     print(f"{robot.name}: {robot.mass:.3f} kg in all ({robot.source})")
     print(f"  body  {robot.body.length} × {robot.body.width} × {robot.body.height} m, {robot.body.mass} kg")
     s = robot.servo
-    print(f"  servo {s.model}: {s.torque_limit} N·m, {s.speed_limit:.3f} rad/s, Kp {s.kp} Ki {s.ki} Kd {s.kd}")
+    print(f"  servo {s.model}: {s.torque_limit} N·m, {s.speed_limit:.3f} rad/s, gear {s.gear_ratio:g}:1")
+    for law, gains in robot.servo_laws.items():
+        print(f"  servo law {law}: " + ", ".join(f"{k} {v:g}" for k, v in gains.items()))
+    if robot.provenance is not None:
+        print(f"  where every number comes from: {robot.provenance}")
     print("  leg   mount x, y, z (m)        yaw (°)  coxa   femur  tibia  tarsus (m)")
     for leg in robot.legs:
         m = leg.mount

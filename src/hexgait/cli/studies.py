@@ -7,8 +7,9 @@ import os
 from pathlib import Path
 from typing import Any
 
-from hexgait.cli.arguments import add_json_option, add_robot_option, number, whole_number
+from hexgait.cli.arguments import add_json_option, add_robot_option, whole_number
 from hexgait.cli.gait import add_gait_options
+from hexgait.cli.options import add_parameter_options, parameter_options
 from hexgait.cli.output import emit_json
 from hexgait.cli.walk import (
     add_measurement_options,
@@ -77,7 +78,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     search.add_argument("--trials", default="40", metavar="N", help="trials to run (default 40)")
     search.add_argument("--db", default="optimize.sqlite", metavar="FILE", help="store of the search and its walks")
     search.add_argument("--seed", default="0", metavar="N", help="sampler seed (default 0)")
-    search.add_argument("--speed", metavar="V", help="body speed, m/s (default 0.01)")
+    add_parameter_options(search, "gait", only=("speed",))
     add_physics_options(search)
     add_measurement_options(search, duration=False, warmup_default=DEFAULT_WARMUP_CYCLES)
     add_robot_option(search)
@@ -93,12 +94,7 @@ def _add_execution_options(parser: argparse.ArgumentParser) -> None:
 
 
 def _execution(args: argparse.Namespace, progress: bool = True) -> Execution:
-    workers = None
-    if args.workers is not None:
-        value = number(args.workers, "workers")
-        if value != int(value) or value < 1:
-            raise HexgaitError(f"workers {args.workers!r}: must be a whole number >= 1")
-        workers = int(value)
+    workers = None if args.workers is None else whole_number(args.workers, "workers", 1)
     return Execution(args.backend, workers, args.address, progress)
 
 
@@ -165,9 +161,7 @@ def run_study_command(args: argparse.Namespace) -> None:
 def run_optimize(args: argparse.Namespace) -> None:
     from hexgait.studies.optimize import OBJECTIVE, optimize
 
-    conditions = {**physics_options(args), **measurement_options(args)}
-    if args.speed is not None:
-        conditions["speed"] = number(args.speed, "speed")
+    conditions = {**parameter_options(args, "gait"), **physics_options(args), **measurement_options(args)}
     trials = whole_number(args.trials, "trials", 1)
     seed = whole_number(args.seed, "seed", 0)
     if not args.json:

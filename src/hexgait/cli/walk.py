@@ -9,23 +9,16 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from hexgait.cli.arguments import add_json_option, add_robot_option, number, whole_number
+from hexgait.cli.arguments import add_json_option, add_robot_option
 from hexgait.cli.gait import add_gait_options, gait_options
+from hexgait.cli.options import add_parameter_options, parameter_options
 from hexgait.cli.output import emit_json
+from hexgait.controllers.fixed import FixedGait
 from hexgait.description import load_robot
 from hexgait.errors import HexgaitError
 from hexgait.gait import GaitParameters
-from hexgait.model import build_scene
 from hexgait.scenario import effective_parameters, walk_settings
-from hexgait.servo import SERVO_MODELS
-from hexgait.simulation import (
-    DEFAULT_SETTLE_TIME,
-    DEFAULT_TIMESTEPS,
-    WalkResult,
-    simulate_walk,
-    standing_keyframe,
-)
-from hexgait.terrain import DEFAULT_GRID_SPACING
+from hexgait.walk import WalkResult
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -50,55 +43,25 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 def add_physics_options(parser: argparse.ArgumentParser) -> None:
     """Options of every command that builds the physics; read back by :func:`physics_options`."""
-    group = parser.add_argument_group("physics (SI units)")
-    group.add_argument(
-        "--terrain",
-        help="flat | slope:DEG | rough:MAX_HEIGHT_M[:SEED] | heightmap:FILE.csv|FILE.png[:MAX_M] (default flat)",
-    )
-    group.add_argument("--grid-spacing", metavar="M", help=f"heightfield grid spacing (default {DEFAULT_GRID_SPACING})")
-    group.add_argument("--heading-deg", metavar="DEG", help="start heading; on a slope 0 walks uphill (default 0)")
-    group.add_argument("--friction", metavar="MU", help="ground friction coefficient (default 1, the paper's)")
-    group.add_argument("--servo", choices=SERVO_MODELS, help="servo model (default coppeliasim)")
-    defaults = ", ".join(f"{dt:g} with {name}" for name, dt in DEFAULT_TIMESTEPS.items())
-    group.add_argument("--timestep", metavar="S", help=f"physics step (default {defaults})")
-    group.add_argument("--settle-time", metavar="S", help=f"standing before the gait (default {DEFAULT_SETTLE_TIME})")
-
-
-def add_measurement_options(parser: argparse.ArgumentParser, duration: bool = True, warmup_default: int = 0) -> None:
-    """The measured window: warm-up cycles before it and, optionally, its duration; read by
-    :func:`measurement_options`."""
-    group = parser.add_argument_group("measured window")
-    protocol = " (the paper's protocol: the measured cycle is the entry from the standing stance)" * (
-        warmup_default == 0
-    )
-    group.add_argument(
-        "--warmup-cycles",
-        metavar="N",
-        default=None if warmup_default == 0 else str(warmup_default),
-        help=f"gait cycles walked before measuring (default {warmup_default}{protocol})",
-    )
-    if duration:
-        group.add_argument("--duration", metavar="S", help="measured time in seconds instead of --cycles")
-
-
-def measurement_options(args: argparse.Namespace) -> dict[str, Any]:
-    """The scenario parameters given by the options of :func:`add_measurement_options`."""
-    params: dict[str, Any] = {}
-    if args.warmup_cycles is not None:
-        params["warmup_cycles"] = whole_number(args.warmup_cycles, "warm-up cycles")
-    if getattr(args, "duration", None) is not None:
-        params["duration"] = number(args.duration, "duration")
-    return params
+    add_parameter_options(parser, "physics")
 
 
 def physics_options(args: argparse.Namespace) -> dict[str, Any]:
     """The scenario parameters given by the options of :func:`add_physics_options`."""
-    params: dict[str, Any] = {name: getattr(args, name) for name in ("terrain", "servo") if getattr(args, name)}
-    for option in ("grid_spacing", "heading_deg", "friction", "timestep", "settle_time"):
-        text = getattr(args, option)
-        if text is not None:
-            params[option] = number(text, option.replace("_", " "))
-    return params
+    return parameter_options(args, "physics")
+
+
+def add_measurement_options(parser: argparse.ArgumentParser, duration: bool = True, warmup_default: int = 0) -> None:
+    """The measured window: warm-up cycles before it and, optionally, its duration; read by
+    :func:`measurement_options`. ``warmup_default`` is the command's own default (the paper's protocol is 0)."""
+    only = ("warmup_cycles", "duration") if duration else ("warmup_cycles",)
+    defaults = {"warmup_cycles": warmup_default} if warmup_default else None
+    add_parameter_options(parser, "window", only=only, defaults=defaults)
+
+
+def measurement_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The scenario parameters given by the options of :func:`add_measurement_options`."""
+    return parameter_options(args, "window")
 
 
 def walk_options(args: argparse.Namespace) -> dict[str, Any]:
@@ -116,24 +79,28 @@ def run_walk(args: argparse.Namespace) -> None:
     ):
         raise HexgaitError("--view opens MuJoCo's viewer and needs a display; use --video FILE.mp4 without one")
     if args.video:
-        from hexgait.video import check_offscreen_gl
+        from hexgait.physics.video import check_offscreen_gl
 
         check_offscreen_gl()  # before the physics, not after it
+    from hexgait.walk import simulate_walk
+
     result = simulate_walk(robot, settings, progress=_progress("simulating"))
     if args.record:
-        from hexgait.record import save_recording
+        from hexgait.recording import save_recording
 
-        save_recording(result, Path(args.record), effective_parameters(walk_options(args)))
+        meta = {"settings": effective_parameters(walk_options(args)), "metrics": result.summary()}
+        save_recording(result.recording, Path(args.record), meta)
     if args.plot:
         from hexgait.plots.walk import plot_walk
 
         plot_walk(result, Path(args.plot))
     if args.video:
-        from hexgait.video import render_video
+        from hexgait.physics.video import render_video
 
-        frames = render_video(result, Path(args.video), progress=_progress("rendering", off_terminal=True))
+        rendering = _progress("rendering", off_terminal=True)
+        frames = render_video(result.scene, result.recording, Path(args.video), progress=rendering)
     if args.json:
-        emit_json({**result.metrics.as_dict(), "warmup_cycles": settings.warmup_cycles})
+        emit_json(result.summary())
     else:
         print_metrics(result)
         for option, what in ((args.record, "recording"), (args.plot, "plot")):
@@ -142,7 +109,9 @@ def run_walk(args: argparse.Namespace) -> None:
         if args.video:
             print(f"video written to {args.video} ({frames} frames)")
     if args.view:
-        _view(result)
+        from hexgait.physics.viewer import view
+
+        view(result.scene, result.recording)
 
 
 def run_model(args: argparse.Namespace) -> None:
@@ -160,12 +129,16 @@ def run_model(args: argparse.Namespace) -> None:
         write_urdf(robot, path)
         print(f"{path}: URDF, base_link and {len(robot.legs)} legs with foot frames, mass {robot.mass:.3f} kg")
         return
+    from hexgait.physics.model import build_scene
+    from hexgait.physics.simulation import standing_keyframe
+
     settings = walk_settings(physics_options(args))
-    scene = build_scene(robot, settings.terrain, settings.servo_model, settings.friction, settings.physics_timestep)
-    scene.export(path, keyframe=standing_keyframe(scene, GaitParameters(), settings.heading))
+    scene = build_scene(robot, settings.terrain, settings.servo, settings.friction, settings.physics_timestep)
+    stance = FixedGait(robot, GaitParameters()).stance()
+    scene.export(path, keyframe=standing_keyframe(scene, stance, settings.heading))
     m = scene.model
     print(
-        f"{path}: {m.nbody} bodies, {m.njnt} joints, {m.nu} actuators ({settings.servo_model}), keyframe 'stand', "
+        f"{path}: {m.nbody} bodies, {m.njnt} joints, {m.nu} actuators ({settings.servo}), keyframe 'stand', "
         f"{m.ngeom} geoms, {m.nsensor} sensors, mass {robot.mass:.3f} kg, terrain {settings.terrain.spec}"
     )
 
@@ -176,7 +149,8 @@ def print_metrics(result: WalkResult) -> None:
     cot = "n/a (no progress)" if m.cost_of_transport is None else f"{m.cost_of_transport:.2f}"
     ecot = "n/a" if m.electrical_cost_of_transport is None else f"{m.electrical_cost_of_transport:.1f}"
     print(
-        f"walk: {s.gait.pattern.name} gait on {s.terrain.spec}, servo {s.servo_model}, μ = {s.friction:g}, "
+        f"walk: {s.gait.pattern.name} gait on {s.terrain.spec}, servo {s.servo}, controller {s.controller}, "
+        f"μ = {s.friction:g}, "
         f"{m.measured_time_s:g} s measured"
     )
     print(f"  sum of RMS motor powers  {m.sum_rms_power_w:9.3f} W   (the paper's metric)")
@@ -201,9 +175,10 @@ def print_metrics(result: WalkResult) -> None:
         f"  fell {m.fell}, slipped {m.slipped} (largest slide {m.max_slip_m * 1000:.1f} mm), "
         f"self-collisions {m.collisions}"
     )
+    run = result.statistics
     print(
-        f"  {m.physics_steps} physics steps, {m.sim_time_s:g} s simulated in {m.wall_time_s:.2f} s "
-        f"(real-time factor {m.real_time_factor:.0f})"
+        f"  {run.physics_steps} physics steps, {run.sim_time_s:g} s simulated in {run.wall_time_s:.2f} s "
+        f"(real-time factor {run.real_time_factor:.0f})"
     )
 
 
@@ -224,23 +199,3 @@ def _progress(what: str, off_terminal: bool = False) -> Callable[[float], None] 
         sys.stderr.flush()
 
     return show
-
-
-def _view(result: WalkResult) -> None:
-    import time
-
-    import mujoco
-    import mujoco.viewer
-
-    model, data = result.scene.model, mujoco.MjData(result.scene.model)
-    try:
-        with mujoco.viewer.launch_passive(model, data) as viewer:
-            for qpos in result.recording.qpos[:: max(1, round(1 / (60 * result.scene.timestep)))]:
-                if not viewer.is_running():
-                    break
-                data.qpos[:] = qpos
-                mujoco.mj_forward(model, data)
-                viewer.sync()
-                time.sleep(1 / 60)
-    except Exception as exc:  # no display, or no GLFW
-        raise HexgaitError(f"cannot open MuJoCo's viewer ({exc}); it needs a display") from None

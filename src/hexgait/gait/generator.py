@@ -13,7 +13,6 @@ how the robot leaves the standing stance without a jump.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -166,8 +165,22 @@ class GaitTrajectory:
     stability_margin: np.ndarray
 
 
+@dataclass
+class _Transfer:
+    """A leg's transfer under way: its arc, the ticks since the arc began, and the ticks it lasts."""
+
+    arc: TransferArc
+    elapsed: int
+    duration: int
+
+
 class GaitGenerator:
-    """Runs the fixed gait for one robot, one control tick at a time (the main loop of the paper's Fig. 7)."""
+    """Runs the fixed gait for one robot, one control tick at a time (the main loop of the paper's Fig. 7).
+
+    Each leg's phase is state: ``phase[i]`` counts the ticks since leg i's last lift-off (0 … N − 1; the leg is in
+    transfer while it is below the transfer's ticks). :meth:`step` advances every leg by one tick, which is the fixed
+    gait; a controller reacting to the ground may build on the same pieces and advance legs on events instead.
+    """
 
     def __init__(self, robot: RobotDescription, parameters: GaitParameters | None = None) -> None:
         self.robot = robot
@@ -185,28 +198,31 @@ class GaitGenerator:
         self.reset()
 
     def reset(self) -> None:
-        """Back to the standing stance at tick 0."""
+        """Back to the standing stance at tick 0: each leg at its lift-off phase, every foot at home; the legs
+        that start in transfer leave home on an arc that ends on time for their first touch-down."""
         p = self.parameters
         self._tick = 0
         self._feet = self.home.copy()
-        self._arcs: list[tuple[TransferArc, int, int] | None] = [None] * 6
-        for leg in np.flatnonzero(self._in_transfer(0)):
-            remaining = p.transfer_ticks - self._phase_tick(0)[leg]
-            self._arcs[leg] = (self._arc(leg, self.home[leg]), 0, int(remaining))
+        self.phase = np.mod(-p.liftoff_ticks, p.ticks_per_cycle)
+        self._transfers: list[_Transfer | None] = [None] * 6
+        for leg in map(int, np.flatnonzero(self.in_transfer)):
+            remaining = int(p.transfer_ticks - self.phase[leg])
+            self._transfers[leg] = _Transfer(self._arc(leg, self.home[leg]), 0, remaining)
+
+    @property
+    def in_transfer(self) -> np.ndarray:
+        """Whether each leg is in its transfer phase now, shape (6,)."""
+        return self.phase < self.parameters.transfer_ticks
 
     def standing_stance(self) -> GaitSample:
         """The stance of the initialisation: every foot at home, every leg in support."""
-        return GaitSample(0, 0.0, np.ones(6, dtype=bool), self.home.copy(), self._joint_targets(self.home, 0.0))
-
-    def __iter__(self) -> Iterator[GaitSample]:
-        while True:
-            yield self.step()
+        return GaitSample(0, 0.0, np.ones(6, dtype=bool), self.home.copy(), self.joint_targets(self.home, 0.0))
 
     def step(self) -> GaitSample:
         """The targets of the current tick; then advance to the next tick."""
         n = self._tick
         t = n / self.parameters.rate
-        sample = GaitSample(n, t, ~self._in_transfer(n), self._feet.copy(), self._joint_targets(self._feet, t))
+        sample = GaitSample(n, t, ~self.in_transfer, self._feet.copy(), self.joint_targets(self._feet, t))
         self._advance()
         return sample
 
@@ -231,41 +247,38 @@ class GaitGenerator:
             stability_margin=margin,
         )
 
-    def _phase_tick(self, n: int) -> np.ndarray:
-        """Each leg's tick within its own cycle, counted from its lift-off, shape (6,)."""
-        return np.mod(n - self.parameters.liftoff_ticks, self.parameters.ticks_per_cycle)
-
-    def _in_transfer(self, n: int) -> np.ndarray:
-        return self._phase_tick(n) < self.parameters.transfer_ticks
-
-    def _arc(self, leg: int, liftoff: np.ndarray) -> TransferArc:
-        return TransferArc(liftoff, self.touchdown[leg], self.parameters.step_height)
-
-    def _advance(self) -> None:
-        n = self._tick + 1
-        transfer = self._in_transfer(n)
-        phase = self._phase_tick(n)
-        for leg in range(6):
-            if not transfer[leg]:
-                # Support: Eq. 15; on the first support tick the foot is at its touch-down point.
-                arc = self._arcs[leg]
-                self._feet[leg] = self.support.step(self._feet[leg]) if arc is None else arc[0].touchdown
-                self._arcs[leg] = None
-                continue
-            if phase[leg] == 0:
-                # Lift-off: the last step of Eq. 15 lands on the PEP, where the transfer arc starts.
-                liftoff = self.support.step(self._feet[leg])
-                self._arcs[leg] = (self._arc(leg, liftoff), n, n + self.parameters.transfer_ticks)
-            arc, start, end = self._arcs[leg]
-            self._feet[leg] = arc.at((n - start) / (end - start))
-        self._tick = n
-
-    def _joint_targets(self, feet_body: np.ndarray, t: float) -> np.ndarray:
+    def joint_targets(self, feet_body: np.ndarray, t: float) -> np.ndarray:
+        """The IK of foot targets in the body frame, shape (6, 3) → (6, 4) rad; unreachable targets raise, naming
+        the time ``t``."""
         points = body_to_leg(feet_body, self.geometry)
         try:
             return inverse_kinematics(points, self.geometry, solution=self.parameters.solution)
         except (UnreachableError, JointLimitError) as exc:
             raise type(exc)(f"at t = {t:.3f} s: {exc}") from None
+
+    def _arc(self, leg: int, liftoff: np.ndarray) -> TransferArc:
+        return TransferArc(liftoff, self.touchdown[leg], self.parameters.step_height)
+
+    def _advance(self) -> None:
+        p = self.parameters
+        self.phase = np.mod(self.phase + 1, p.ticks_per_cycle)
+        transfer = self.in_transfer
+        for leg in range(6):
+            current = self._transfers[leg]
+            if not transfer[leg]:
+                # Support: Eq. 15; on the first support tick the foot is at its touch-down point.
+                self._feet[leg] = self.support.step(self._feet[leg]) if current is None else current.arc.touchdown
+                self._transfers[leg] = None
+                continue
+            if self.phase[leg] == 0:
+                # Lift-off: the last step of Eq. 15 lands on the PEP, where the transfer arc starts.
+                current = _Transfer(self._arc(leg, self.support.step(self._feet[leg])), 0, p.transfer_ticks)
+                self._transfers[leg] = current
+            else:
+                assert current is not None  # a leg in transfer past its lift-off has its arc
+                current.elapsed += 1
+            self._feet[leg] = current.arc.at(current.elapsed / current.duration)
+        self._tick += 1
 
 
 def _whole(value: float) -> bool:

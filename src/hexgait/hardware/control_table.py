@@ -50,7 +50,7 @@ class Item:
     def encode(self, value: int) -> bytes:
         return int(value).to_bytes(self.size, "little", signed=self.low < 0)
 
-    def decode(self, data: bytes) -> int:
+    def decode(self, data: bytes | bytearray) -> int:
         return int.from_bytes(data, "little", signed=self.low < 0)
 
 

@@ -541,7 +541,7 @@ class BusEmulator:
     def _execute(self, p: Packet) -> list[Reply]:
         if p.instruction in self._group:
             return self._group[p.instruction](p.params)
-        run = self._single.get(p.instruction, self._unknown)
+        run = self._single.get(p.instruction, self._unknown) if p.instruction is not None else self._unknown
         replies = []
         for servo in self._addressed(p.id):
             # the status carries the ID and obeys the Status Return Level the instruction found

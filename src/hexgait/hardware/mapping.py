@@ -7,9 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hexgait.description import RobotDescription
+from hexgait.description import JOINTS, RobotDescription
 from hexgait.errors import HexgaitError
-from hexgait.model import JOINTS
 
 TICKS_PER_TURN = 4096
 TICKS_PER_RAD = TICKS_PER_TURN / (2 * math.pi)
@@ -21,7 +20,7 @@ class TargetRefused(HexgaitError):  # noqa: N818 - it is a refusal, not a failur
 
 @dataclass(frozen=True, eq=False)
 class ServoMap:
-    """The 24 joints' servos, in :data:`hexgait.model.JOINTS` order: IDs, directions, zero ticks, tick limits."""
+    """The 24 joints' servos, in :data:`hexgait.description.JOINTS` order: IDs, directions, zero ticks, tick limits."""
 
     ids: np.ndarray
     directions: np.ndarray

@@ -144,7 +144,7 @@ def decode(protocol: int, buffer: bytearray, status: bool = False) -> tuple[Pack
     return None, max(0, len(buffer) - len(header) + 1)
 
 
-def _total_length(protocol: int, head: bytes, status: bool) -> int | None:
+def _total_length(protocol: int, head: bytes | bytearray, status: bool) -> int | None:
     """Bytes in the packet that starts with ``head`` (header, ID, length), or None when no packet has its ID or
     length: 1.0 IDs 0-253 and 254 (broadcast; a status: 0-253), LEN >= 2; 2.0 IDs 0-252 and 254, LEN >= 3 (a
     status: >= 4)."""

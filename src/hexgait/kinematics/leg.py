@@ -151,8 +151,8 @@ def _check_limits(points: np.ndarray, index: np.ndarray, geometry: LegGeometry, 
     outside = (q < limits[..., 0]) | (q > limits[..., 1])
     if not np.any(outside):
         return
-    *first, joint = tuple(np.argwhere(outside)[0])
-    first = tuple(first)
+    *where, joint = tuple(np.argwhere(outside)[0])
+    first = tuple(where)
     low, high = limits[first][joint]
     angle = q[first][joint]
     raise JointLimitError(

@@ -11,12 +11,13 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from hexgait.description import JOINT_NAMES, LEG_NAMES
-from hexgait.simulation import WalkResult
+from hexgait.walk import WalkResult
 
 
 def plot_walk(result: WalkResult, path: Path) -> None:
     """Write a PNG of four panels: |power| by joint type, torques by joint type, foot forces, body path."""
     rec, m = result.recording, result.metrics
+    assert rec.foot_force is not None and rec.body_pos is not None  # a simulated recording has them
     figure, axes = plt.subplots(2, 2, figsize=(14, 8))
     figure.suptitle(
         f"{result.settings.gait.pattern.name} gait on {result.settings.terrain.spec}: "

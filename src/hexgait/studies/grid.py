@@ -25,7 +25,8 @@ from typing import Any
 import numpy as np
 
 from hexgait.errors import HexgaitError
-from hexgait.scenario import PARAMETERS, coerce
+from hexgait.parameters import PARAMETERS
+from hexgait.scenario import coerce
 
 
 def parse_param(text: str) -> tuple[str, list[Any]]:

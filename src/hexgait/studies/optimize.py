@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from hexgait.description import default_robot_path
+from hexgait.description import load_robot, robot_file
 from hexgait.errors import HexgaitError
 from hexgait.fingerprint import source_fingerprint
 from hexgait.scenario import effective_parameters
@@ -86,11 +86,8 @@ class SearchResult:
 
 def search_identity(conditions: dict[str, Any], robot: str | None) -> dict[str, Any]:
     """Everything that defines the search's objective; its hash names the Optuna study."""
-    robot_path = Path(robot) if robot is not None else default_robot_path()
-    try:
-        robot_hash = hashlib.sha256(robot_path.read_bytes()).hexdigest()
-    except OSError:
-        raise HexgaitError(f"robot file {str(robot_path)!r} does not exist") from None
+    load_robot(robot)  # a robot file that does not exist or validate is refused here
+    robot_hash = hashlib.sha256(robot_file(robot).read_bytes()).hexdigest()
     effective = effective_parameters({**conditions, "gait": "wave", **PAPER_CHOICE})
     return {
         "conditions": {k: v for k, v in effective.items() if k not in SEARCHED},
@@ -179,6 +176,7 @@ def optimize(
         (paper,) = run([paper_params])
         best_error = numerical_errors({**conditions, "gait": "wave", **best.user_attrs["params"]}, (OBJECTIVE,), run)
         paper_error = numerical_errors(paper_params, (OBJECTIVE,), run)[OBJECTIVE] if _walked(paper) else None
+    assert best.value is not None  # a completed trial has its value
     return SearchResult(
         best.user_attrs["params"],
         float(best.value),

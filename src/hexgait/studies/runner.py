@@ -24,13 +24,13 @@ from pathlib import Path
 from typing import Any
 
 from hexgait import __version__
-from hexgait.description import default_robot_path, load_robot
+from hexgait.description import load_robot, robot_file
 from hexgait.errors import HexgaitError
 from hexgait.fingerprint import source_fingerprint
 from hexgait.scenario import effective_parameters, walk_settings
-from hexgait.simulation import simulate_walk
 from hexgait.studies.progress import Progress
 from hexgait.studies.store import ResultsStore
+from hexgait.walk import simulate_walk
 
 BACKENDS = ("local", "ray")
 _WORKER_RETRIES = 2  # times a point is resubmitted after the process running it died
@@ -47,12 +47,9 @@ class Point:
 
 def make_points(scenarios: Sequence[dict[str, Any]], robot: str | Path | None = None) -> list[Point]:
     """Points for scenarios; each key hashes the effective parameters and the robot file's text."""
-    robot_path = str(Path(robot) if robot is not None else default_robot_path())
-    try:
-        robot_text = Path(robot_path).read_text(encoding="utf-8")
-    except OSError:
-        raise HexgaitError(f"robot file {robot_path!r} does not exist") from None
-    load_robot(robot_path)  # a bad robot file is one error for the whole sweep, not one per point
+    load_robot(robot)  # a bad robot file is one error for the whole sweep, not one per point
+    robot_path = str(robot_file(robot))
+    robot_text = Path(robot_path).read_text(encoding="utf-8")
     robot_hash = hashlib.sha256(robot_text.encode()).hexdigest()
     points = []
     for params in scenarios:
@@ -72,6 +69,7 @@ def run_point(point: Point) -> dict[str, Any]:
         row.update(effective_parameters(point.params))
         result = simulate_walk(robot, walk_settings(point.params))
         row.update(result.metrics.as_dict())
+        row.update(result.statistics.as_dict())
         row["status"], row["error"] = "ok", None
     except HexgaitError as exc:
         row["status"], row["error"] = "failed", str(exc)
@@ -194,7 +192,11 @@ def _worker_died(point: Point) -> dict[str, Any]:
         "source_fingerprint": source_fingerprint(),
         **effective_parameters(point.params),
         "status": "failed",
-        "error": f"the worker process running this point died {_WORKER_RETRIES + 1} times",
+        "error": (
+            f"the worker process running this point died {_WORKER_RETRIES + 1} times (out of memory, killed, or — "
+            "from a script — a sweep started outside `if __name__ == '__main__':`, which every spawned worker runs "
+            "again)"
+        ),
         "point_wall_time_s": None,
     }
 

@@ -14,7 +14,8 @@ from typing import Any
 
 from hexgait.errors import HexgaitError
 from hexgait.metrics import Metrics
-from hexgait.scenario import PARAMETERS
+from hexgait.parameters import PARAMETERS
+from hexgait.physics.simulation import RunStatistics
 
 _FIXED_COLUMNS = {
     "key": "TEXT PRIMARY KEY",
@@ -31,10 +32,12 @@ _SQL_TYPES = {str: "TEXT", int: "INTEGER", float: "REAL"}
 _COLUMN_TYPES = {
     **{name: _SQL_TYPES[parameter.kind] for name, parameter in PARAMETERS.items()},
     **{f.name: "INTEGER" if f.type in ("bool", "int") else "REAL" for f in fields(Metrics)},
+    **{f.name: "INTEGER" if f.type == "int" else "REAL" for f in fields(RunStatistics)},
+    "real_time_factor": "REAL",
 }
 
 
-METRIC_COLUMNS = [f.name for f in fields(Metrics)]
+METRIC_COLUMNS = [f.name for f in fields(Metrics)] + [*(f.name for f in fields(RunStatistics)), "real_time_factor"]
 FIXED_COLUMNS = list(_FIXED_COLUMNS)
 
 

@@ -18,24 +18,19 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from hexgait.description import JOINT_NAMES, LEG_NAMES, Leg, RobotDescription, Servo
+from hexgait.description import JOINT_NAMES, JOINTS, LEG_NAMES, Leg, RobotDescription, Servo, joint_name
 from hexgait.errors import HexgaitError
-from hexgait.servo import add_servo
+from hexgait.servos.base import DcMotor, ServoLaw
+from hexgait.servos.registry import servo_law
 from hexgait.terrain import Terrain
+from hexgait.terrain.base import PLANE_HALF_SIZE
 
 TORSO = "torso"
+IMU = "imu"  # the site of the body's gyro and accelerometer, at the body frame origin
 NOSLIP_ITERATIONS = 3
 _GROUND_BITS, _ROBOT_BITS = 1, 2
 _TOUCH_SITE_SCALE = 1.2  # the touch zone is a little larger than the foot ball
-
-
-def joint_name(leg: str, joint: str) -> str:
-    """Name of a joint (and of its actuator) in the model, e.g. ``LF_femur``."""
-    return f"{leg}_{joint}"
-
-
-JOINTS: tuple[str, ...] = tuple(joint_name(leg, joint) for leg in LEG_NAMES for joint in JOINT_NAMES)
-"""The 24 joints in the order of every per-joint array: legs in LEG_NAMES order, joints coxa to tarsus."""
+_HFIELD_BASE = 0.05  # m of solid below the lowest heightfield point
 
 
 @dataclass(frozen=True, eq=False)
@@ -45,8 +40,8 @@ class Scene:
     Attributes:
         model: the compiled model.
         spec: the spec it was compiled from (for export).
-        robot, terrain, servo_model, friction, timestep: what it was built from.
-        qpos_index, dof_index: addresses of the 24 joints in qpos and qvel, shape (24,).
+        robot, terrain, servo, friction, timestep: what it was built from (``servo``: the servo law's name).
+        qpos_index: addresses of the 24 joints in qpos, shape (24,).
         sensors: name → slice of ``sensordata`` for every sensor.
     """
 
@@ -54,11 +49,10 @@ class Scene:
     spec: mujoco.MjSpec
     robot: RobotDescription
     terrain: Terrain
-    servo_model: str
+    servo: str
     friction: float
     timestep: float
     qpos_index: np.ndarray
-    dof_index: np.ndarray
     sensors: dict[str, slice] = field(default_factory=dict)
 
     def sensor(self, sensordata: np.ndarray, name: str) -> np.ndarray:
@@ -77,7 +71,7 @@ class Scene:
 def build_scene(
     robot: RobotDescription,
     terrain: Terrain,
-    servo_model: str = "coppeliasim",
+    servo: str = "coppeliasim",
     friction: float = 1.0,
     timestep: float = 0.002,
 ) -> Scene:
@@ -86,7 +80,7 @@ def build_scene(
     Args:
         robot: the description every number comes from.
         terrain: the ground.
-        servo_model: ``coppeliasim`` or ``mx106`` (see :mod:`hexgait.servo`).
+        servo: the servo law's name (:mod:`hexgait.servos.registry`).
         friction: Coulomb friction coefficient μ between the robot and the ground.
         timestep: physics step, s.
     """
@@ -103,24 +97,49 @@ def build_scene(
     # MuJoCo's soft friction lets a loaded foot creep (35 mm in 6 s standing on a 20° slope at μ = 1); the noslip
     # pass makes friction Coulomb: a foot slides only on the edge of its friction cone.
     spec.option.noslip_iterations = NOSLIP_ITERATIONS
+    law = servo_law(servo, robot)
     _add_visuals(spec)
-    ground = terrain.add_to(spec, friction)
+    ground = add_ground(spec, terrain)
+    ground.friction = [friction, 0.005, 0.0001]
     ground.contype, ground.conaffinity = _GROUND_BITS, _ROBOT_BITS
     ground.material = "ground"
     ground.priority = 1  # its friction, not the mix of both geoms (MuJoCo takes the max), governs contacts
-    torso = _add_robot(spec, robot, servo_model)
+    torso = _add_robot(spec, robot, law)
     _add_sensors(spec, torso)
     try:
         model = spec.compile()
     except ValueError as exc:  # a description MuJoCo cannot build is the description's fault
         raise HexgaitError(f"robot {robot.name!r} does not compile into a MuJoCo model: {exc}") from None
     qpos_index = np.array([model.jnt_qposadr[model.joint(j).id] for j in JOINTS])
-    dof_index = np.array([model.jnt_dofadr[model.joint(j).id] for j in JOINTS])
     sensors = {
         model.sensor(i).name: slice(model.sensor_adr[i], model.sensor_adr[i] + model.sensor_dim[i])
         for i in range(model.nsensor)
     }
-    return Scene(model, spec, robot, terrain, servo_model, friction, timestep, qpos_index, dof_index, sensors)
+    return Scene(model, spec, robot, terrain, servo, friction, timestep, qpos_index, sensors)
+
+
+def add_ground(spec: mujoco.MjSpec, terrain: Terrain) -> mujoco.MjsGeom:
+    """The terrain's geom: a plane (pitched by its slope about the world y axis) or a heightfield."""
+    if terrain.heights is None:
+        half = terrain.slope / 2.0
+        return spec.worldbody.add_geom(
+            name="ground",
+            type=mujoco.mjtGeom.mjGEOM_PLANE,
+            size=[PLANE_HALF_SIZE, PLANE_HALF_SIZE, 0.1],
+            quat=[math.cos(-half), 0.0, math.sin(-half), 0.0],
+        )
+    low, high = float(terrain.heights.min()), float(terrain.heights.max())
+    half_x, half_y = terrain.half_extent
+    spec.add_hfield(
+        name="terrain",
+        size=[half_x, half_y, max(high - low, 1e-6), _HFIELD_BASE],
+        nrow=terrain.heights.shape[0],
+        ncol=terrain.heights.shape[1],
+        userdata=terrain.heights.ravel().tolist(),
+    )
+    return spec.worldbody.add_geom(
+        name="ground", type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname="terrain", pos=[0.0, 0.0, low]
+    )
 
 
 def _add_visuals(spec: mujoco.MjSpec) -> None:
@@ -148,10 +167,11 @@ def _add_visuals(spec: mujoco.MjSpec) -> None:
     spec.visual.global_.offheight = 720
 
 
-def _add_robot(spec: mujoco.MjSpec, robot: RobotDescription, servo_model: str) -> mujoco.MjsBody:
+def _add_robot(spec: mujoco.MjSpec, robot: RobotDescription, law: ServoLaw) -> mujoco.MjsBody:
     body, servo = robot.body, robot.servo
     torso = spec.worldbody.add_body(name=TORSO)
     torso.add_freejoint(name="root")
+    torso.add_site(name=IMU, pos=[0.0, 0.0, 0.0], size=[0.005, 0, 0])
     _robot_geom(
         torso,
         name="body",
@@ -193,10 +213,22 @@ def _add_robot(spec: mujoco.MjSpec, robot: RobotDescription, servo_model: str) -
                 _add_foot(link, leg.name, leg.foot_radius, tube_end)
             else:  # the next joint's servo rides at this link's end
                 _housing(link, f"{leg.name}_{JOINT_NAMES[k + 1]}_servo", servo, [length, 0, 0], [1, 0, 0, 0])
-            load = _distal_inertia(leg, servo, k)
-            add_servo(spec, joint_name(leg.name, joint), joint_name(leg.name, joint), servo, servo_model, load)
+            name = joint_name(leg.name, joint)
+            add_actuator(spec, name, law.motor(_distal_inertia(leg, servo, k)))
             parent, origin, rotation = link, [length, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]
     return torso
+
+
+def add_actuator(spec: mujoco.MjSpec, joint: str, motor: DcMotor) -> None:
+    """A position-commanded ``dcmotor`` actuator of the joint's name, from the servo law's motor."""
+    actuator = spec.add_actuator(name=joint, target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+    actuator.set_to_dcmotor(
+        motorconst=[motor.torque_constant, motor.back_emf_constant],
+        resistance=motor.resistance,
+        saturation=[motor.torque_limit, 0.0, 0.0],
+        controller=[motor.kp, motor.ki, motor.kd, 0.0, 0.0, motor.input_limit],
+        ctrlspec=int(mujoco.mjtCtrlInput.mjINPUT_POS),
+    )
 
 
 def _distal_inertia(leg: Leg, servo: Servo, joint: int) -> float:
@@ -260,6 +292,7 @@ def _add_sensors(spec: mujoco.MjSpec, torso: mujoco.MjsBody) -> None:
         spec.add_sensor(name=f"q_{joint}", type=sensor.mjSENS_JOINTPOS, objtype=obj.mjOBJ_JOINT, objname=joint)
     spec.add_sensor(name="torso_pos", type=sensor.mjSENS_FRAMEPOS, objtype=obj.mjOBJ_XBODY, objname=TORSO)
     spec.add_sensor(name="torso_quat", type=sensor.mjSENS_FRAMEQUAT, objtype=obj.mjOBJ_XBODY, objname=TORSO)
+    spec.add_sensor(name="gyro", type=sensor.mjSENS_GYRO, objtype=obj.mjOBJ_SITE, objname=IMU)
     spec.add_sensor(name="com", type=sensor.mjSENS_SUBTREECOM, objtype=obj.mjOBJ_BODY, objname=TORSO)
     for leg in LEG_NAMES:
         spec.add_sensor(name=f"touch_{leg}", type=sensor.mjSENS_TOUCH, objtype=obj.mjOBJ_SITE, objname=f"{leg}_foot")

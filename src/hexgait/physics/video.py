@@ -11,13 +11,14 @@ import os
 import warnings
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
 
 from hexgait.errors import HexgaitError
-from hexgait.model import TORSO
-from hexgait.simulation import WalkResult
+from hexgait.physics.model import TORSO, Scene
+from hexgait.recording import Recording
 
 _GL_HELP = (
     "install a GL for off-screen rendering: on Debian/Ubuntu 'apt-get install libegl1 libgl1-mesa-dri' "
@@ -39,16 +40,19 @@ def check_offscreen_gl() -> None:
 
 
 def render_video(
-    result: WalkResult,
+    scene: Scene,
+    recording: Recording,
     path: Path,
     fps: int = 30,
     size: tuple[int, int] = (640, 480),
     progress: Callable[[float], None] | None = None,
 ) -> int:
-    """Write the measured window of a walk as an MP4 at ``fps`` frames per second; returns the frame count."""
+    """Write a recording's qpos as an MP4 at ``fps`` frames per second in ``scene``; returns the frame count."""
     import imageio.v2 as imageio  # only when a video is asked for
 
-    model = result.scene.model
+    if recording.qpos is None:
+        raise HexgaitError(f"a {recording.source} recording has no body pose (qpos) to render")
+    model = scene.model
     data = mujoco.MjData(model)
     width, height = size
     try:
@@ -62,12 +66,13 @@ def render_video(
     camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
     camera.trackbodyid = model.body(TORSO).id
     camera.distance, camera.elevation, camera.azimuth = 1.4, -22.0, 135.0
-    qpos = result.recording.qpos
-    stride = max(1, round(1.0 / (fps * result.scene.timestep)))
+    qpos = recording.qpos
+    stride = max(1, round(1.0 / (fps * recording.dt)))
     frames = range(0, len(qpos), stride)
     path.parent.mkdir(parents=True, exist_ok=True)
     try:
-        with imageio.get_writer(path, fps=fps, codec="libx264", quality=7, macro_block_size=8) as writer:
+        writer: Any = imageio.get_writer(path, fps=fps, codec="libx264", quality=7, macro_block_size=8)
+        with writer:
             for count, index in enumerate(frames, start=1):
                 data.qpos[:] = qpos[index]
                 mujoco.mj_forward(model, data)

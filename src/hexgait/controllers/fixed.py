@@ -1,0 +1,43 @@
+"""``fixed`` — the paper's fixed gait (its Fig. 7): the gait generator's targets, whatever the ground does."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hexgait.controllers.base import Command, Observation, OpenLoopController, Plan
+from hexgait.description import RobotDescription
+from hexgait.gait import GaitGenerator, GaitParameters
+
+
+class FixedGait(OpenLoopController):
+    """The fixed gait of :class:`~hexgait.gait.GaitGenerator`, open loop: it advances every leg by one tick per
+    step and ignores the observation."""
+
+    name = "fixed"
+
+    def __init__(self, robot: RobotDescription, gait: GaitParameters) -> None:
+        self.gait = gait
+        self.generator = GaitGenerator(robot, gait)
+
+    def stance(self) -> Command:
+        sample = self.generator.standing_stance()
+        return Command(sample.q, sample.contact, sample.feet_body)
+
+    def reset(self) -> None:
+        self.generator.reset()
+
+    def step(self, observation: Observation) -> Command:
+        sample = self.generator.step()
+        return Command(sample.q, sample.contact, sample.feet_body)
+
+    def plan(self, ticks: int) -> Plan:
+        self.reset()
+        samples = [self.generator.step() for _ in range(ticks)]
+        self.reset()
+        if not samples:
+            return Plan(np.empty((0, 6, 4)), np.empty((0, 6), bool), np.empty((0, 6, 3)))
+        return Plan(
+            np.stack([s.q for s in samples]),
+            np.stack([s.contact for s in samples]),
+            np.stack([s.feet_body for s in samples]),
+        )

@@ -1,0 +1,245 @@
+"""The physics walk: a controller driving the MuJoCo model (the paper's Fig. 7 with the fixed gait).
+
+Initialisation places the robot in the controller's standing stance with the feet just above the ground, holds
+the stance while it settles, walks ``warmup_cycles`` unmeasured gait cycles (none by default, the paper's
+protocol), then the measured window: whole gait cycles or a duration. The servo loops run inside MuJoCo at the
+physics rate (native ``dcmotor`` actuators); the controller changes their targets at the control rate.
+
+Two loops, one result:
+
+- an open-loop controller (:class:`~hexgait.controllers.base.OpenLoopController`) plans every tick first — so
+  unreachable targets are refused before any physics runs — and MuJoCo's ``rollout`` steps one gait cycle per call;
+- any other controller is stepped every control tick, from an :class:`~hexgait.controllers.base.Observation` of the
+  sensors at the end of the tick before (one ``rollout`` call per tick).
+
+Both loops hand the warm start of the solver from one call to the next, so a controller gives bit for bit the same
+walk in either loop. Between calls the state is checked: a simulation that diverges raises
+:class:`DivergenceError`, never returns numbers.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, replace
+
+import mujoco
+import numpy as np
+from mujoco import rollout
+
+from hexgait.controllers.base import Command, Controller, OpenLoopController, Plan
+from hexgait.controllers.registry import make_controller
+from hexgait.description import RobotDescription
+from hexgait.errors import HexgaitError
+from hexgait.physics.model import Scene, build_scene
+from hexgait.physics.sensing import observation, recording
+from hexgait.recording import Recording
+from hexgait.settings import WalkSettings
+from hexgait.terrain import Terrain
+
+_CLEARANCE = 0.002  # m between the feet and the ground at the start
+_MAX_SPEED = 1000.0  # rad/s or m/s: no servo or fall gets near; only a numerical blow-up does
+_STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
+
+
+class DivergenceError(HexgaitError):
+    """The physics blew up (NaN, exploding speeds or an unstable integration): no results exist."""
+
+
+@dataclass(frozen=True)
+class RunStatistics:
+    """What the run cost: simulated time and physics steps (settling and warm-up included), and wall-clock time.
+    These measure the computer as much as the robot; they are not metrics."""
+
+    sim_time_s: float
+    physics_steps: int
+    wall_time_s: float
+
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated seconds per wall-clock second."""
+        return self.sim_time_s / self.wall_time_s if self.wall_time_s > 0 else math.inf
+
+    def as_dict(self) -> dict[str, float]:
+        return {
+            "sim_time_s": self.sim_time_s,
+            "physics_steps": self.physics_steps,
+            "wall_time_s": self.wall_time_s,
+            "real_time_factor": self.real_time_factor,
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class Simulation:
+    """A finished physics walk: the recording of its measured window, what it cost, and the scene it ran in."""
+
+    recording: Recording
+    statistics: RunStatistics
+    scene: Scene
+    settings: WalkSettings
+
+
+def simulate(
+    robot: RobotDescription,
+    settings: WalkSettings | None = None,
+    controller: Controller | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> Simulation:
+    """Stand the robot on the terrain, let it settle, and walk it with ``controller`` (default: the one the
+    settings name, for their gait; a controller given walks its own gait, which replaces the settings');
+    ``progress`` is called with the fraction of simulated time done."""
+    settings = settings or WalkSettings()
+    if controller is None:
+        controller = make_controller(settings.controller, robot, settings.gait)
+    else:
+        settings = replace(settings, gait=controller.gait)
+    gait = settings.gait
+    walk_ticks, settle_ticks, steps = settings.walk_ticks, settings.settle_ticks, settings.steps_per_tick
+    gait_ticks = settings.warmup_ticks + walk_ticks
+    if walk_ticks < 1:
+        raise HexgaitError("a walk needs at least one control tick: raise --cycles or --duration")
+    if settings.warmup_cycles < 0:
+        raise HexgaitError(f"warm-up cycles {settings.warmup_cycles}: must be a whole number >= 0")
+    stance = controller.stance()
+    plan = controller.plan(gait_ticks) if isinstance(controller, OpenLoopController) else None
+    controller.reset()
+
+    scene = build_scene(robot, settings.terrain, settings.servo, settings.friction, settings.physics_timestep)
+    model = scene.model
+    data = mujoco.MjData(model)
+    place_standing(scene, data, stance, settings.heading)
+
+    state = np.empty(mujoco.mj_stateSize(model, _STATE))
+    sensordata, qpos, targets, planned = [], [], [], []
+    last = data.sensordata.copy()  # the sensors as placed: what the first tick of a closed loop observes
+    total_ticks = settle_ticks + gait_ticks
+    started = time.perf_counter()
+    runner = rollout.Rollout(nthread=0)
+    try:
+        for first, commands in _chunks(controller, plan, stance, settle_ticks, gait_ticks, scene, lambda: last):
+            q = np.stack([c.q.reshape(24) for c in commands])
+            control = np.repeat(q, steps, axis=0)[None]
+            mujoco.mj_getState(model, data, state, _STATE)
+            states, sensors = runner.rollout(model, data, state, control, initial_warmstart=data.qacc_warmstart[None])
+            mujoco.mj_setState(model, data, states[0, -1], _STATE)
+            _check_divergence(model, data, states[0], first, steps, gait.rate)
+            sensordata.append(sensors[0])
+            qpos.append(states[0, :, 1 : 1 + model.nq])
+            targets.append(q)
+            planned.append(np.stack([c.contact for c in commands]))
+            last[:] = sensors[0, -1]
+            if progress is not None:
+                progress(min(1.0, (first + len(commands)) / total_ticks))
+    finally:
+        runner.close()
+    wall = time.perf_counter() - started
+
+    window = slice((settle_ticks + settings.warmup_ticks) * steps, None)
+    measured = recording(
+        scene,
+        gait.rate,
+        settings.warmup_ticks * steps,
+        np.concatenate(sensordata)[window],
+        np.concatenate(qpos)[window],
+        np.repeat(np.concatenate(targets), steps, axis=0)[window],
+        np.repeat(np.concatenate(planned), steps, axis=0)[window],
+    )
+    statistics = RunStatistics(total_ticks * steps * scene.timestep, total_ticks * steps, wall)
+    return Simulation(measured, statistics, scene, settings)
+
+
+def _chunks(
+    controller: Controller,
+    plan: Plan | None,
+    stance: Command,
+    settle_ticks: int,
+    gait_ticks: int,
+    scene: Scene,
+    sensors: Callable[[], np.ndarray],
+) -> Iterator[tuple[int, list[Command]]]:
+    """(first tick, commands) of each rollout call: the settling, then a gait cycle at a time from a plan, or a tick
+    at a time from the controller, observing the sensors of the tick before."""
+    if settle_ticks:
+        yield 0, [stance] * settle_ticks
+    cycle = controller.gait.ticks_per_cycle
+    if plan is not None:
+        for first in range(0, gait_ticks, cycle):
+            last = min(first + cycle, gait_ticks)
+            yield (
+                settle_ticks + first,
+                [Command(plan.q[k], plan.contact[k], plan.feet_body[k]) for k in range(first, last)],
+            )
+        return
+    for tick in range(gait_ticks):
+        yield settle_ticks + tick, [controller.step(observation(scene, sensors(), tick, controller.rate))]
+
+
+def start_orientation(terrain: Terrain, heading: float) -> np.ndarray:
+    """The body's starting orientation: level on the terrain's mean surface, yawed by ``heading``. (3, 3)."""
+    c, s = math.cos(heading), math.sin(heading)
+    yaw = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    p = -terrain.slope  # pitch about world y that tilts the body's z onto the slope normal
+    pitch = np.array([[math.cos(p), 0.0, math.sin(p)], [0.0, 1.0, 0.0], [-math.sin(p), 0.0, math.cos(p)]])
+    return pitch @ yaw
+
+
+def standing_keyframe(scene: Scene, stance: Command, heading: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """The (qpos, ctrl) of the robot standing in ``stance`` on the scene's terrain at the start of a walk."""
+    data = mujoco.MjData(scene.model)
+    place_standing(scene, data, stance, heading)
+    return data.qpos.copy(), data.ctrl.copy()
+
+
+def place_standing(scene: Scene, data: mujoco.MjData, stance: Command, heading: float) -> None:
+    """Put the robot in ``stance``, the feet just above the ground, the body level on the terrain's mean surface."""
+    terrain = scene.terrain
+    rotation = start_orientation(terrain, heading)
+    body_height = -float(np.mean(stance.feet_body[:, 2]))
+    if terrain.heights is None:
+        position = terrain.normal * (body_height + _CLEARANCE)
+    else:
+        # Lift the body until every home foot is above the highest grid corner around it.
+        feet = (rotation @ stance.feet_body.T).T
+        spacing = terrain.grid_spacing
+        corners = [(dx, dy) for dx in (-spacing, 0.0, spacing) for dy in (-spacing, 0.0, spacing)]
+        ground = max(float(np.max(terrain.height_at(feet[:, 0] + dx, feet[:, 1] + dy))) for dx, dy in corners)
+        position = np.array([0.0, 0.0, ground - float(np.min(feet[:, 2])) + _CLEARANCE])
+    quat = np.empty(4)
+    mujoco.mju_mat2Quat(quat, rotation.ravel())
+    data.qpos[:3] = position
+    data.qpos[3:7] = quat
+    data.qpos[scene.qpos_index] = stance.q.ravel()
+    data.ctrl[:] = stance.q.ravel()
+    mujoco.mj_forward(scene.model, data)
+
+
+def _check_divergence(
+    model: mujoco.MjModel, data: mujoco.MjData, states: np.ndarray, first_tick: int, steps: int, rate: float
+) -> None:
+    speeds = states[:, 1 + model.nq : 1 + model.nq + model.nv]
+    if any(
+        data.warning[w].number > 0 for w in (mujoco.mjtWarning.mjWARN_CONTACTFULL, mujoco.mjtWarning.mjWARN_CNSTRFULL)
+    ):
+        raise DivergenceError(
+            f"near t = {(first_tick + len(states) / steps) / rate:.3f} s MuJoCo ran out of memory for contacts and "
+            "dropped some: the results would be wrong (a terrain too fine for the feet, or the robot buried in it)"
+        )
+    bad_acc = data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0
+    finite = np.isfinite(states).all(axis=1)
+    fast = np.abs(speeds).max(axis=1) > _MAX_SPEED
+    if bad_acc or not finite.all() or fast.any():
+        broken = np.flatnonzero(~finite | fast)
+        step = int(broken[0]) if len(broken) else len(states) - 1
+        t = (first_tick + step / steps) / rate
+        reason = (
+            "an unstable acceleration"
+            if bad_acc
+            else "a non-finite state"
+            if not finite.all()
+            else (f"a speed above {_MAX_SPEED:g}")
+        )
+        raise DivergenceError(
+            f"simulation diverged near t = {t:.3f} s (counted from the start of settling): {reason}; "
+            "try a smaller --timestep"
+        )

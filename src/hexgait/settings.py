@@ -1,0 +1,89 @@
+"""Everything a walk needs besides the robot, as plain data: :class:`WalkSettings`. Parsed from named parameters by
+:mod:`hexgait.scenario`; run by the physics (:mod:`hexgait.physics.simulation`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from hexgait.errors import HexgaitError
+from hexgait.gait import GaitParameters
+from hexgait.servos.registry import servo_law_class
+from hexgait.terrain import Terrain, parse_terrain
+
+DEFAULT_SETTLE_TIME = 1.0  # s of standing before the gait starts
+
+
+@dataclass(frozen=True)
+class WalkSettings:
+    """Everything a walk needs besides the robot. Defaults are the paper's.
+
+    ==============  ======  ==================  ====================================================
+    field           unit    default             meaning
+    ==============  ======  ==================  ====================================================
+    gait            —       GaitParameters()    gait and stance (wave, 10 mm/s, T = 6 s, h = 62.5 mm)
+    terrain         —       flat                the ground (:mod:`hexgait.terrain`)
+    servo           —       coppeliasim         the servo law (:mod:`hexgait.servos`)
+    controller      —       fixed               the controller (:mod:`hexgait.controllers`)
+    friction        —       1.0                 Coulomb friction μ, robot on ground
+    timestep        s       None                physics step; None: the servo law's default
+    cycles          —       1                   gait cycles measured (ignored if duration is set)
+    duration        s       None                measured time instead of whole cycles
+    warmup_cycles   —       0                   gait cycles walked before the measured window
+    heading         rad     0.0                 start heading; on a slope 0 faces uphill
+    settle_time     s       1.0                 standing time before the gait starts
+    ==============  ======  ==================  ====================================================
+    """
+
+    gait: GaitParameters = field(default_factory=GaitParameters)
+    terrain: Terrain = field(default_factory=lambda: parse_terrain("flat"))
+    servo: str = "coppeliasim"
+    controller: str = "fixed"
+    friction: float = 1.0
+    timestep: float | None = None
+    cycles: int = 1
+    duration: float | None = None
+    warmup_cycles: int = 0
+    heading: float = 0.0
+    settle_time: float = DEFAULT_SETTLE_TIME
+
+    @property
+    def physics_timestep(self) -> float:
+        """The physics step: the one given, or the servo law's default."""
+        if self.timestep is not None:
+            return self.timestep
+        return servo_law_class(self.servo).default_timestep
+
+    @property
+    def walk_ticks(self) -> int:
+        """Control ticks of the measured walk."""
+        rate = self.gait.rate
+        if self.duration is None:
+            return self.cycles * self.gait.ticks_per_cycle
+        return whole_ticks(self.duration * rate, f"duration {self.duration:g} s × rate {rate:g} Hz")
+
+    @property
+    def warmup_ticks(self) -> int:
+        """Control ticks walked before the measured window."""
+        return self.warmup_cycles * self.gait.ticks_per_cycle
+
+    @property
+    def settle_ticks(self) -> int:
+        """Control ticks of standing before the walk."""
+        rate = self.gait.rate
+        return whole_ticks(self.settle_time * rate, f"settle time {self.settle_time:g} s × rate {rate:g} Hz")
+
+    @property
+    def steps_per_tick(self) -> int:
+        """Physics steps in one control tick."""
+        return whole_ticks(
+            1.0 / (self.gait.rate * self.physics_timestep),
+            f"control period 1/{self.gait.rate:g} Hz over timestep {self.physics_timestep:g} s",
+        )
+
+
+def whole_ticks(value: float, what: str) -> int:
+    """``value`` as a whole number of steps; anything else is refused, naming ``what``."""
+    ticks = round(value)
+    if abs(value - ticks) > 1e-9 * max(1.0, abs(value)) or ticks < 0:
+        raise HexgaitError(f"{what} = {value:g}: must be a whole number of steps")
+    return ticks

@@ -1,0 +1,103 @@
+"""The ground a terrain kind describes: a plane (flat, or inclined along +x) or a square heightfield centred on
+the world origin, where the robot starts. Plain data and geometry; the physics builds its MuJoCo geom."""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import numpy as np
+
+from hexgait.errors import HexgaitError
+
+DEFAULT_GRID_SPACING = 0.05  # m between heightfield points
+PLANE_HALF_SIZE = 10.0  # m: a plane's extent; a robot beyond it has left the ground model
+
+
+class TerrainError(HexgaitError):
+    """A terrain string or heightmap file that cannot be used."""
+
+
+@dataclass(frozen=True, eq=False)
+class Terrain:
+    """A parsed terrain.
+
+    Attributes:
+        spec: the string it was parsed from.
+        slope: inclination of a plane about the world y axis, rising along +x, rad (0 for heightfields).
+        heights: heightfield altitudes, shape (rows along y, columns along x), m; ``None`` for planes.
+        grid_spacing: distance between heightfield points, m.
+    """
+
+    spec: str
+    slope: float = 0.0
+    heights: np.ndarray | None = field(default=None, repr=False)
+    grid_spacing: float = DEFAULT_GRID_SPACING
+
+    @property
+    def normal(self) -> np.ndarray:
+        """Unit normal of the mean ground surface, world frame."""
+        return np.array([-math.sin(self.slope), 0.0, math.cos(self.slope)])
+
+    @property
+    def half_extent(self) -> tuple[float, float]:
+        """Half the size of the ground along x and y, m."""
+        if self.heights is None:
+            return (PLANE_HALF_SIZE, PLANE_HALF_SIZE)
+        rows, cols = self.heights.shape
+        return ((cols - 1) * self.grid_spacing / 2.0, (rows - 1) * self.grid_spacing / 2.0)
+
+    def height_at(self, x: np.ndarray | float, y: np.ndarray | float) -> np.ndarray:
+        """Ground altitude under world points (x, y), m: bilinear on a heightfield, exact on planes."""
+        x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+        if self.heights is None:
+            return x * math.tan(self.slope) + 0.0 * y
+        half_x, half_y = self.half_extent
+        rows, cols = self.heights.shape
+        u = np.clip((x + half_x) / self.grid_spacing, 0, cols - 1)
+        v = np.clip((y + half_y) / self.grid_spacing, 0, rows - 1)
+        c0, r0 = np.minimum(u.astype(int), cols - 2), np.minimum(v.astype(int), rows - 2)
+        fu, fv = u - c0, v - r0
+        h = self.heights
+        return (
+            h[r0, c0] * (1 - fu) * (1 - fv)
+            + h[r0, c0 + 1] * fu * (1 - fv)
+            + h[r0 + 1, c0] * (1 - fu) * fv
+            + h[r0 + 1, c0 + 1] * fu * fv
+        )
+
+
+class TerrainKind(ABC):
+    """One kind of terrain string, ``NAME[:ARG…]``: its syntax, what it means, and its parser."""
+
+    name: ClassVar[str]
+    syntax: ClassVar[str]  # e.g. "slope:DEG"
+    meaning: ClassVar[str]
+
+    @abstractmethod
+    def parse(self, spec: str, args: list[str], grid_spacing: float) -> Terrain:
+        """The terrain of ``spec`` (its arguments after the name split on ':'); a bad argument raises
+        :class:`TerrainError` naming it and what is allowed."""
+
+    def usage_error(self, spec: str) -> TerrainError:
+        return TerrainError(f"terrain {spec!r}: {self.name} takes {self.syntax}")
+
+
+def number(text: str, what: str, spec: str) -> float:
+    """A finite number from a terrain argument."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise TerrainError(f"terrain {spec!r}: {what} {text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise TerrainError(f"terrain {spec!r}: {what} must be finite")
+    return value
+
+
+def seed(text: str, spec: str) -> int:
+    """A seed from a terrain argument: a whole number >= 0."""
+    if not text.isdigit():
+        raise TerrainError(f"terrain {spec!r}: seed {text!r} must be a whole number >= 0")
+    return int(text)
