@@ -331,7 +331,8 @@ class Servo:
 @dataclass(frozen=True)
 class RobotDescription:
     """A validated robot: body, servo, the gains of each servo law (law name → gain name → value, checked by the
-    law when it is used), and the six legs in :data:`LEG_NAMES` order. ``source`` is the ``robot.toml`` read."""
+    law when it is used), and the six legs in :data:`LEG_NAMES` order. ``source`` is the ``robot.toml`` read and
+    ``text`` its content (so that a recording can carry the robot it was made with)."""
 
     name: str
     body: Body
@@ -339,6 +340,7 @@ class RobotDescription:
     servo_laws: dict[str, dict[str, float]]
     legs: tuple[Leg, ...]
     source: Path | None = None
+    text: str = ""
 
     @property
     def provenance(self) -> Path | None:
@@ -378,18 +380,27 @@ def load_robot(path: str | Path | None = None) -> RobotDescription:
     if folder is not None and folder.is_dir() and not path.is_file():
         raise RobotDescriptionError(f"robot folder {str(folder)!r} has no {ROBOT_FILE}")
     try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+        text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise RobotDescriptionError(f"robot file {str(path)!r} does not exist") from None
+    except IsADirectoryError:
+        raise RobotDescriptionError(f"robot file {str(path)!r} is a directory") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise RobotDescriptionError(f"robot file {str(path)!r} cannot be read: {exc}") from None
+    return parse_robot(text, path)
+
+
+def parse_robot(text: str, source: Path) -> RobotDescription:
+    """Validate a description given as TOML text; ``source`` names it in errors (and is kept as its source)."""
+    try:
+        raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise RobotDescriptionError(f"{path}: not valid TOML: {exc}") from None
+        raise RobotDescriptionError(f"{source}: not valid TOML: {exc}") from None
     try:
         parsed = RobotFile.model_validate(raw)
     except ValidationError as exc:
-        raise RobotDescriptionError(f"{path}: {_first_problem(exc)}") from None
-    return _resolve(parsed, path)
+        raise RobotDescriptionError(f"{source}: {_first_problem(exc)}") from None
+    return _resolve(parsed, source, text)
 
 
 def _first_problem(exc: ValidationError) -> str:
@@ -405,7 +416,7 @@ def _first_problem(exc: ValidationError) -> str:
     return f"{where} = {problem['input']!r}: {message}"
 
 
-def _resolve(parsed: RobotFile, source: Path) -> RobotDescription:
+def _resolve(parsed: RobotFile, source: Path, text: str) -> RobotDescription:
     by_name: dict[str, LegSection] = {leg.name: leg for leg in parsed.legs}
     template = parsed.leg
     legs = []
@@ -458,4 +469,5 @@ def _resolve(parsed: RobotFile, source: Path) -> RobotDescription:
         servo_laws={law: dict(gains) for law, gains in parsed.servo_laws.items()},
         legs=tuple(legs),
         source=source,
+        text=text,
     )

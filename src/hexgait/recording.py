@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from hexgait import __version__
-from hexgait.description import JOINTS, LEG_NAMES
+from hexgait.description import JOINTS, LEG_NAMES, RobotDescription, parse_robot
 from hexgait.fingerprint import source_fingerprint
 
 SOURCES = ("simulation", "hardware")
@@ -89,10 +89,12 @@ class Recording:
 _SCALARS = ("source", "dt", "rate")
 
 
-def save_recording(recording: Recording, path: Path, meta: dict[str, Any] | None = None) -> None:
+def save_recording(
+    recording: Recording, path: Path, robot: RobotDescription, meta: dict[str, Any] | None = None
+) -> None:
     """Write ``recording`` to ``path`` (.npz): every array under its own name, ``joints`` and ``legs`` (the column
-    names), and ``meta``, a JSON string of ``meta`` with the source, dt, rate, units and the code's version and
-    fingerprint."""
+    names), and ``meta``, a JSON string of ``meta`` with the source, dt, rate, units, the robot description it was
+    made with (``robot_toml``, so that the file replays on its own) and the code's version and fingerprint."""
     arrays = {
         f.name: getattr(recording, f.name)
         for f in fields(Recording)
@@ -104,6 +106,8 @@ def save_recording(recording: Recording, path: Path, meta: dict[str, Any] | None
         "dt": recording.dt,
         "rate": recording.rate,
         "units": UNITS,
+        "robot_toml": robot.text,
+        "robot_source": None if robot.source is None else str(robot.source),
         "hexgait_version": __version__,
         "source_fingerprint": source_fingerprint(),
     }
@@ -111,6 +115,11 @@ def save_recording(recording: Recording, path: Path, meta: dict[str, Any] | None
     np.savez_compressed(
         path, joints=np.array(JOINTS), legs=np.array(LEG_NAMES), meta=np.array(json.dumps(document)), **arrays
     )
+
+
+def recorded_robot(meta: dict[str, Any]) -> RobotDescription:
+    """The robot a recording was made with, from its metadata."""
+    return parse_robot(meta["robot_toml"], Path(meta.get("robot_source") or "recording"))
 
 
 def load_recording(path: Path) -> tuple[Recording, dict[str, Any]]:

@@ -89,7 +89,7 @@ def run_walk(args: argparse.Namespace) -> None:
         from hexgait.recording import save_recording
 
         meta = {"settings": effective_parameters(walk_options(args)), "metrics": result.summary()}
-        save_recording(result.recording, Path(args.record), meta)
+        save_recording(result.recording, Path(args.record), robot, meta)
     if args.plot:
         from hexgait.plots.walk import plot_walk
 

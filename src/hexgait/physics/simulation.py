@@ -28,7 +28,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
-from hexgait.controllers.base import Command, Controller, OpenLoopController, Plan
+from hexgait.controllers.base import Command, Controller, Observation, OpenLoopController, Plan
 from hexgait.controllers.registry import make_controller
 from hexgait.description import RobotDescription
 from hexgait.errors import HexgaitError
@@ -80,6 +80,59 @@ class Simulation:
     settings: WalkSettings
 
 
+class PhysicsSession:
+    """A robot on its terrain in MuJoCo, advanced a control tick (or a run of ticks) at a time: what the
+    simulation, a training environment or a bus emulator step. Use it as a context manager.
+
+    Attributes:
+        scene: the compiled model.
+        data: MuJoCo's state.
+        sensordata: the sensors after the last physics step, (nsensordata,).
+    """
+
+    def __init__(self, robot: RobotDescription, settings: WalkSettings) -> None:
+        self.settings = settings
+        self.steps_per_tick = settings.steps_per_tick
+        self.scene = build_scene(robot, settings.terrain, settings.servo, settings.friction, settings.physics_timestep)
+        self.data = mujoco.MjData(self.scene.model)
+        self.sensordata = self.data.sensordata.copy()
+        self._state = np.empty(mujoco.mj_stateSize(self.scene.model, _STATE))
+        self._runner = rollout.Rollout(nthread=0)
+
+    def __enter__(self) -> PhysicsSession:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        self._runner.close()
+
+    def place(self, stance: Command) -> None:
+        """Set the robot down in ``stance`` (see :func:`place_standing`)."""
+        place_standing(self.scene, self.data, stance, self.settings.heading)
+        self.sensordata = self.data.sensordata.copy()
+
+    def advance(self, targets: np.ndarray, first_tick: int) -> tuple[np.ndarray, np.ndarray]:
+        """Hold each row of ``targets`` (ticks, 24) rad for a control tick; ``first_tick`` (counted from the start of
+        settling) dates errors. Returns the sensordata (steps, nsensordata) and qpos (steps, nq) of every physics
+        step; a state that diverges raises :class:`DivergenceError`."""
+        model, data = self.scene.model, self.data
+        control = np.repeat(targets, self.steps_per_tick, axis=0)[None]
+        mujoco.mj_getState(model, data, self._state, _STATE)
+        states, sensors = self._runner.rollout(
+            model, data, self._state, control, initial_warmstart=data.qacc_warmstart[None]
+        )
+        mujoco.mj_setState(model, data, states[0, -1], _STATE)
+        _check_divergence(model, data, states[0], first_tick, self.steps_per_tick, self.settings.gait.rate)
+        self.sensordata = sensors[0, -1].copy()
+        return sensors[0], states[0, :, 1 : 1 + model.nq]
+
+    def observe(self, tick: int) -> Observation:
+        """What the robot senses now, dated ``tick`` (counted from the start of the gait)."""
+        return observation(self.scene, self.sensordata, tick, self.settings.gait.rate)
+
+
 def simulate(
     robot: RobotDescription,
     settings: WalkSettings | None = None,
@@ -105,39 +158,25 @@ def simulate(
     plan = controller.plan(gait_ticks) if isinstance(controller, OpenLoopController) else None
     controller.reset()
 
-    scene = build_scene(robot, settings.terrain, settings.servo, settings.friction, settings.physics_timestep)
-    model = scene.model
-    data = mujoco.MjData(model)
-    place_standing(scene, data, stance, settings.heading)
-
-    state = np.empty(mujoco.mj_stateSize(model, _STATE))
     sensordata, qpos, targets, planned = [], [], [], []
-    last = data.sensordata.copy()  # the sensors as placed: what the first tick of a closed loop observes
     total_ticks = settle_ticks + gait_ticks
     started = time.perf_counter()
-    runner = rollout.Rollout(nthread=0)
-    try:
-        for first, commands in _chunks(controller, plan, stance, settle_ticks, gait_ticks, scene, lambda: last):
+    with PhysicsSession(robot, settings) as session:
+        session.place(stance)
+        for first, commands in _chunks(controller, plan, stance, settle_ticks, gait_ticks, session):
             q = np.stack([c.q.reshape(24) for c in commands])
-            control = np.repeat(q, steps, axis=0)[None]
-            mujoco.mj_getState(model, data, state, _STATE)
-            states, sensors = runner.rollout(model, data, state, control, initial_warmstart=data.qacc_warmstart[None])
-            mujoco.mj_setState(model, data, states[0, -1], _STATE)
-            _check_divergence(model, data, states[0], first, steps, gait.rate)
-            sensordata.append(sensors[0])
-            qpos.append(states[0, :, 1 : 1 + model.nq])
+            sensors, positions = session.advance(q, first)
+            sensordata.append(sensors)
+            qpos.append(positions)
             targets.append(q)
             planned.append(np.stack([c.contact for c in commands]))
-            last[:] = sensors[0, -1]
             if progress is not None:
                 progress(min(1.0, (first + len(commands)) / total_ticks))
-    finally:
-        runner.close()
     wall = time.perf_counter() - started
 
     window = slice((settle_ticks + settings.warmup_ticks) * steps, None)
     measured = recording(
-        scene,
+        session.scene,
         gait.rate,
         settings.warmup_ticks * steps,
         np.concatenate(sensordata)[window],
@@ -145,8 +184,8 @@ def simulate(
         np.repeat(np.concatenate(targets), steps, axis=0)[window],
         np.repeat(np.concatenate(planned), steps, axis=0)[window],
     )
-    statistics = RunStatistics(total_ticks * steps * scene.timestep, total_ticks * steps, wall)
-    return Simulation(measured, statistics, scene, settings)
+    statistics = RunStatistics(total_ticks * steps * session.scene.timestep, total_ticks * steps, wall)
+    return Simulation(measured, statistics, session.scene, settings)
 
 
 def _chunks(
@@ -155,8 +194,7 @@ def _chunks(
     stance: Command,
     settle_ticks: int,
     gait_ticks: int,
-    scene: Scene,
-    sensors: Callable[[], np.ndarray],
+    session: PhysicsSession,
 ) -> Iterator[tuple[int, list[Command]]]:
     """(first tick, commands) of each rollout call: the settling, then a gait cycle at a time from a plan, or a tick
     at a time from the controller, observing the sensors of the tick before."""
@@ -172,7 +210,7 @@ def _chunks(
             )
         return
     for tick in range(gait_ticks):
-        yield settle_ticks + tick, [controller.step(observation(scene, sensors(), tick, controller.rate))]
+        yield settle_ticks + tick, [controller.step(session.observe(tick))]
 
 
 def start_orientation(terrain: Terrain, heading: float) -> np.ndarray:
