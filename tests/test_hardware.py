@@ -1,9 +1,7 @@
 """The gait on a servo bus, end to end through ROBOTIS's official SDK against the bus emulator."""
 
-import signal
-import subprocess
+import dataclasses
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -11,20 +9,24 @@ import pytest
 pytest.importorskip("dynamixel_sdk")
 
 from hexgait.gait import GaitGenerator, GaitParameters
-from hexgait.hardware.bus import BusError, ServoBus
+from hexgait.hardware.bus import BusError, ServoBus, ServoConfigurationError
+from hexgait.hardware.control_table import Item
 from hexgait.hardware.emulator import BusEmulator, Faults
 from hexgait.hardware.mapping import ServoMap, TargetRefused
 from hexgait.hardware.walker import MissingServos, run_hardware_walk
 
 FAST_HOMING = 4.0  # rad/s: the emulated legs need not be spared
+CALM = 0.5  # s a tick may be late: the deadline is tested in test_failsafe.py, not a busy test machine's hiccups
 
 
-def _eventually(predicate, within=2.0):
-    """The emulator works in its own thread: give it a moment to act on the last packets."""
-    deadline = time.monotonic() + within
-    while not predicate() and time.monotonic() < deadline:
-        time.sleep(0.01)
-    return predicate()
+@pytest.fixture(autouse=True)
+def _prompt_emulator():
+    """The SDK waits for a reply in a busy loop, and the in-process emulator's thread needs the GIL to send it: hand
+    the GIL over every 0.5 ms instead of 5 ms, so that the emulator answers as promptly as servos do."""
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(0.0005)
+    yield
+    sys.setswitchinterval(interval)
 
 
 def _ids(robot):
@@ -44,11 +46,16 @@ def _expected_ticks(robot, gait, cycles=1):
 def test_a_wave_cycle_sends_the_kinematics_targets_at_20_hz(robot, protocol, gait):
     with BusEmulator(_ids(robot), protocol) as emulator:
         bus = ServoBus(emulator.device, protocol)
-        log = run_hardware_walk(robot, gait, bus, homing_speed=FAST_HOMING)
+        said = []
+        log = run_hardware_walk(robot, gait, bus, homing_speed=FAST_HOMING, progress=said.append, late_budget=CALM)
         bus.close()
         writes = emulator.goal_log
+        delays = {s.get("return_delay_time") for s in emulator.servos.values()}
     expected = _expected_ticks(robot, gait)
     assert log.stop_reason == "finished" and len(log.t) == len(expected)
+    assert log.safe_state == "servos hold their last goals (torque on, verified on all 24)"
+    # the factory 500 µs Return Delay Time is set to 0 before the torque goes on, and the user told
+    assert delays == {0} and "Return Delay Time set to 0 on 24 servo(s) (it was up to 500 µs)" in said
     walk = writes[-len(expected) :]  # after the homing moves
     ids = _ids(robot)
     sent = np.array([[goals[i] for i in ids] for _, goals in walk])
@@ -66,42 +73,8 @@ def test_a_missing_servo_stops_the_start_and_nothing_moves(robot):
         bus = ServoBus(emulator.device, 1, retries=1)
         with pytest.raises(MissingServos, match=r"servos \[7\] do not answer \(LM_tibia\); found \[1, 2, .*expected"):
             run_hardware_walk(robot, GaitParameters(), bus, homing_speed=FAST_HOMING)
-        bus.close()
         assert emulator.goal_log == []
-        assert all(s.get("torque_enable") == 0 for s in emulator.servos.values())
-
-
-@pytest.mark.parametrize("on_exit", ["hold", "release"])
-def test_corrupted_packets_stop_the_walk_in_the_configured_safe_state(robot, on_exit):
-    # From 1 s on (the walk is under way) every status packet arrives with a bad checksum, as on a damaged cable.
-    with BusEmulator(_ids(robot), 1, Faults(corrupt_after=1.0)) as emulator:
-        bus = ServoBus(emulator.device, 1)
-        with pytest.raises(
-            BusError,
-            match=r"state failed 3 times \(\[TxRxResult\] Incorrect status packet!\).*gait was stopped",
-        ):
-            run_hardware_walk(robot, GaitParameters(), bus, on_exit=on_exit, homing_speed=FAST_HOMING)
-        bus.close()
-        wanted = 1 if on_exit == "hold" else 0
-        assert _eventually(lambda: all(s.get("torque_enable") == wanted for s in emulator.servos.values()))
-
-
-def test_a_silent_bus_stops_the_walk_and_releases_as_configured(robot):
-    with BusEmulator(_ids(robot), 2, Faults(silent_after=1.0)) as emulator:
-        bus = ServoBus(emulator.device, 2)
-        started = time.monotonic()
-        with pytest.raises(BusError, match=r"no valid answer from servos \[1, 2, .*released \(torque off\)"):
-            run_hardware_walk(robot, GaitParameters(), bus, on_exit="release", homing_speed=FAST_HOMING)
-        bus.close()
-        assert time.monotonic() - started < 5.0  # bounded retries, not a hang
-        assert _eventually(lambda: all(s.get("torque_enable") == 0 for s in emulator.servos.values()))
-
-
-def test_a_servo_alarm_is_reported_and_stops_the_walk(robot):
-    with BusEmulator(_ids(robot), 2, Faults(overload={3: 0.5})) as emulator:
-        bus = ServoBus(emulator.device, 2)
-        with pytest.raises(BusError, match=r"servo alarm: 3 \(LF_tibia\): overload"):
-            run_hardware_walk(robot, GaitParameters(), bus, homing_speed=FAST_HOMING)
+        assert set(bus.torque(_ids(robot)).values()) == {False}
         bus.close()
 
 
@@ -137,50 +110,88 @@ def test_the_mapping_round_trips_and_honours_directions(robot):
     np.testing.assert_array_equal(flipped.to_ticks(q) - 2048, -(servos.to_ticks(q) - 2048))
 
 
-def test_ctrl_c_stops_the_walk_smoothly_from_the_command_line(tmp_path):
-    emulator = subprocess.Popen(
-        [sys.executable, "-m", "hexgait", "hw", "emulate"], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True
-    )
-    try:
-        device = emulator.stdout.readline().strip()
-        assert device.startswith("/dev/")
-        scan = subprocess.run(
-            [sys.executable, "-m", "hexgait", "hw", "scan", "--port", device, "--ids", "1:24", "--json"],
-            capture_output=True,
-            text=True,
-            timeout=60,
-        )
-        assert scan.returncode == 0, scan.stderr
-        import json
+# --- the bus against the firmware's rules ---------------------------------------------------------------------------
 
-        assert [s["id"] for s in json.loads(scan.stdout)] == list(range(1, 25))
-        walker = subprocess.Popen(
-            [
-                sys.executable,
-                "-m",
-                "hexgait",
-                "hw",
-                "walk",
-                "--port",
-                device,
-                "--homing-speed",
-                "4",
-                "--cycles",
-                "3",
-                "--record",
-                str(tmp_path / "hw.npz"),
-            ],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
-        time.sleep(4.0)
-        walker.send_signal(signal.SIGINT)
-        out, err = walker.communicate(timeout=30)
-        assert walker.returncode == 0, err
-        assert "stopped: signal; servos hold" in out
-        log = np.load(tmp_path / "hw.npz")
-        assert 0 < len(log["t"]) < 360 and log["q"].shape[1] == 24
-    finally:
-        emulator.send_signal(signal.SIGINT)
-        emulator.wait(timeout=10)
+
+def _untouched(emulator):
+    """Nothing was moved: no goal sent, every torque off."""
+    return emulator.goal_log == [] and all(s.get("torque_enable") == 0 for s in emulator.servos.values())
+
+
+@pytest.mark.parametrize(("protocol", "address", "error"), [(1, 60, 0x08), (2, 400, 0x07)])
+def test_a_refused_read_raises_instead_of_returning_a_junk_value(protocol, address, error):
+    with BusEmulator(list(range(1, 5)), protocol) as emulator:
+        bus = ServoBus(emulator.device, protocol, retries=2)
+        # a reserved address: the servo answers with its range (1.0) or access (2.0) error, and no data
+        nowhere = Item("nowhere", address, 2, "R", 0, 0, 9, False)
+        bus.table = dataclasses.replace(bus.table, items=(*bus.table.items, nowhere))
+        with pytest.raises(
+            BusError, match=rf"reading nowhere of servo 2 failed 2 times: refused with status error 0x0{error}"
+        ):
+            bus.read(2, "nowhere")
+        bus.close()
+
+
+@pytest.mark.parametrize("protocol", [1, 2])
+def test_alarm_bits_are_alarms_not_refusals(protocol):
+    with BusEmulator(list(range(1, 5)), protocol, Faults(overload={3: 0.0})) as emulator:
+        bus = ServoBus(emulator.device, protocol)
+        assert bus.read(3, "present_position") == 2048  # the overload bit rides on a valid answer
+        state = bus.read_state([1, 2, 3, 4])
+        bus.close()
+    assert state.alarms == {3: ["overload"]} and list(state.position) == [2048] * 4
+
+
+def _limited(emulator, servo_id, low, high):
+    servo = emulator.servos[servo_id]
+    names = (
+        ("cw_angle_limit", "ccw_angle_limit")
+        if emulator.protocol == 1
+        else ("min_position_limit", "max_position_limit")
+    )
+    servo.set(names[0], low)
+    servo.set(names[1], high)
+
+
+@pytest.mark.parametrize(("protocol", "source"), [(1, "CW/CCW Angle Limit"), (2, "Min/Max Position Limit")])
+def test_firmware_limits_narrower_than_the_description_are_refused_before_anything_moves(robot, protocol, source):
+    # the servo would drop a goal outside its own limits, silently under a Sync Write
+    with BusEmulator(_ids(robot), protocol) as emulator:
+        _limited(emulator, 2, 1000, 3000)
+        bus = ServoBus(emulator.device, protocol)
+        with pytest.raises(
+            ServoConfigurationError,
+            match=rf"servo 2 \(LF_femur\): the robot description's tick_limits \[0, 4095\] are wider than the "
+            rf"firmware's {source} \[1000, 3000\].*nothing was moved",
+        ):
+            run_hardware_walk(robot, GaitParameters(), bus)
+        bus.close()
+        assert _untouched(emulator)
+
+
+@pytest.mark.parametrize(("protocol", "mode"), [(1, "Wheel Mode"), (2, "Velocity Control Mode")])
+def test_a_servo_in_a_mode_that_ignores_goal_position_is_refused(robot, protocol, mode):
+    with BusEmulator(_ids(robot), protocol) as emulator:
+        if protocol == 1:
+            _limited(emulator, 9, 0, 0)
+        else:
+            emulator.servos[9].set("operating_mode", 1)
+        bus = ServoBus(emulator.device, protocol)
+        with pytest.raises(ServoConfigurationError, match=rf"servo 9 \(LR_coxa\) is in {mode}.*ignores Goal Position"):
+            run_hardware_walk(robot, GaitParameters(), bus)
+        bus.close()
+        assert _untouched(emulator)
+
+
+@pytest.mark.parametrize("protocol", [1, 2])
+def test_status_return_level_0_is_refused_with_an_explanation(robot, protocol):
+    # level 0 answers Ping only: the reads, Sync Read and Bulk Read the walk lives on would all time out
+    with BusEmulator(_ids(robot), protocol) as emulator:
+        emulator.servos[5].set("status_return_level", 0)
+        bus = ServoBus(emulator.device, protocol, retries=2)
+        with pytest.raises(
+            ServoConfigurationError, match=r"servo 5 answers Ping but not Read: its Status Return Level .* is 0"
+        ):
+            run_hardware_walk(robot, GaitParameters(), bus)
+        bus.close()
+        assert _untouched(emulator)

@@ -16,7 +16,7 @@ from hexgait.cli.arguments import add_json_option, add_robot_option, number
 from hexgait.cli.gait import add_gait_options, cycles, gait_options
 from hexgait.cli.output import emit_json
 from hexgait.description import load_robot
-from hexgait.errors import HexgaitError
+from hexgait.errors import FaultError, HexgaitError
 from hexgait.scenario import gait_parameters
 
 
@@ -39,7 +39,12 @@ def register(commands: argparse._SubParsersAction) -> None:
         metavar="RAD_S",
         help="fastest joint speed while moving to the stance, rad/s (default 0.3)",
     )
-    walk.add_argument("--record", metavar="FILE.npz", help="save what was sent and read (docs/hardware.md)")
+    walk.add_argument(
+        "--late-budget",
+        metavar="MS",
+        help="stop when a tick leaves more than MS after its moment (default: half a control period, 25 ms at 20 Hz)",
+    )
+    walk.add_argument("--record", metavar="FILE.npz", help="save what was sent and read, even after a fault")
     add_gait_options(walk)
     add_robot_option(walk)
     add_json_option(walk)
@@ -85,38 +90,64 @@ def _bus(args: argparse.Namespace) -> Any:
 
 
 def run_hw_walk(args: argparse.Namespace) -> None:
-    from hexgait.hardware.walker import run_hardware_walk
+    from hexgait.hardware.walker import StopOnSignal
+
+    with StopOnSignal() as stop:  # first of all: from here on a signal is a clean stop, never a traceback
+        log = _walk(args, stop)
+        _record(args, log)
+        rate = (len(log.t) - 1) / (log.t[-1] - log.t[0]) if len(log.t) > 1 else 0.0
+        if args.json:
+            emit_json(
+                {
+                    "ticks": len(log.t),
+                    "tick_rate_hz": rate,
+                    "stop_reason": log.stop_reason,
+                    "safe_state": log.safe_state,
+                }
+            )
+            return
+        print(f"{len(log.t)} ticks sent at {rate:.2f} Hz; stopped: {log.stop_reason}; {log.safe_state}")
+
+
+def _walk(args: argparse.Namespace, stop: Any) -> Any:
+    """The walk the options describe; a fault leaves with its log recorded (``--record``), where it is wanted most."""
+    from hexgait.hardware.walker import WalkFault, run_hardware_walk
 
     robot = load_robot(args.robot)
     gait = gait_parameters(gait_options(args))
+    walk_cycles, read_every = cycles(args), _whole(args.read_every, "read every", 1)
+    homing_speed = number(args.homing_speed, "homing speed")
+    late_budget = None if args.late_budget is None else number(args.late_budget, "late budget") / 1000.0
     bus = _bus(args)
     say = None if args.json else (lambda line: print(line, flush=True))
     try:
-        log = run_hardware_walk(
-            robot,
-            gait,
-            bus,
-            cycles(args),
-            _whole(args.read_every, "read every", 1),
-            args.on_exit,
-            number(args.homing_speed, "homing speed"),
-            say,
+        return run_hardware_walk(
+            robot, gait, bus, walk_cycles, read_every, args.on_exit, homing_speed, say, stop, late_budget
         )
+    except WalkFault as fault:
+        raise FaultError(f"{fault}{_record(args, fault.log)}") from None
     finally:
         bus.close()
-    if args.record:
-        from hexgait import __version__
-        from hexgait.model import JOINTS
 
-        path = Path(args.record)
+
+def _record(args: argparse.Namespace, log: Any) -> str:
+    """Write ``--record``; a note for the fault message: where the log went, or why it could not be written."""
+    if not args.record:
+        return ""
+    from hexgait import __version__
+    from hexgait.model import JOINTS
+
+    path = Path(args.record)
+    meta = {
+        "hexgait_version": __version__,
+        "source": "hardware",
+        "port": args.port,
+        "protocol": args.protocol,
+        "stop_reason": log.stop_reason,
+        "safe_state": log.safe_state,
+    }
+    try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        meta = {
-            "hexgait_version": __version__,
-            "source": "hardware",
-            "port": args.port,
-            "protocol": args.protocol,
-            "stop_reason": log.stop_reason,
-        }
         np.savez_compressed(
             path,
             t=log.t,
@@ -129,12 +160,12 @@ def run_hw_walk(args: argparse.Namespace) -> None:
             joints=np.array(JOINTS),
             meta=np.array(json.dumps(meta)),
         )
-    rate = (len(log.t) - 1) / (log.t[-1] - log.t[0]) if len(log.t) > 1 else 0.0
-    summary = {"ticks": len(log.t), "tick_rate_hz": rate, "stop_reason": log.stop_reason}
-    if args.json:
-        emit_json(summary)
-        return
-    print(f"{len(log.t)} ticks sent at {rate:.2f} Hz; stopped: {log.stop_reason}; servos {args.on_exit}")
+    except OSError as exc:
+        note = f"; the record could not be written to {path}: {exc}"
+        if log.stop_reason in ("finished", "signal"):
+            raise HexgaitError(note.removeprefix("; ")) from None
+        return note
+    return f"; what was sent and read until the stop is in {path}"
 
 
 def run_hw_emulate(args: argparse.Namespace) -> None:
@@ -170,6 +201,8 @@ def _overload(item: str) -> tuple[int, float]:
 
 
 def run_hw_scan(args: argparse.Namespace) -> None:
+    from hexgait.hardware.walker import describe_exception
+
     first, sep, last = args.ids.partition(":")
     if not sep:
         raise HexgaitError(f"--ids {args.ids!r}: need FIRST:LAST, e.g. 0:30")
@@ -177,6 +210,10 @@ def run_hw_scan(args: argparse.Namespace) -> None:
     bus = _bus(args)
     try:
         found = bus.scan(ids)
+    except (HexgaitError, FaultError):
+        raise
+    except Exception as exc:  # the scan moves nothing, but says what failed in one line
+        raise FaultError(describe_exception(exc)) from None
     finally:
         bus.close()
     if args.json:

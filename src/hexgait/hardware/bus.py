@@ -1,32 +1,68 @@
-"""The servo bus, through ROBOTIS's official Dynamixel SDK: ping and scan, torque, one Sync Write of every goal per
-tick, and the state read back with Bulk Read (Protocol 1.0) or Sync Read (Protocol 2.0).
+"""The servo bus, through ROBOTIS's official Dynamixel SDK: ping and scan, reads, torque, one Sync Write of every goal
+per tick, and the state read back with Bulk Read (Protocol 1.0) or Sync Read (Protocol 2.0).
 
 Every exchange is retried a bounded number of times; when the retries are spent, :class:`BusError` says which
-exchange failed, with which servos, and what the SDK reported.
+exchange failed, with which servos, and what the SDK reported. A status packet is believed only when it is whole and
+not a refusal: its data as long as asked for, and its error byte zero once the alarm bits are set aside (1.0:
+overload, overheating, input voltage; 2.0: the alert bit), which are reported as alarms. A refused read carries no
+data, so its value is never used.
+
+The SDK's own failures are contained here. It indexes a status packet shorter than it expects — a late reply taken
+for the answer to a later request — and raises ``IndexError``: that counts as a corrupt reply. A failing serial port
+(an unplugged adapter, a vanished pty: ``OSError``, ``termios.error``) is a :class:`PortError`, not retried; the SDK
+leaves its port marked busy after such an exception, and every exchange here clears that mark.
 """
 
 from __future__ import annotations
 
+import contextlib
+import time
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 
 from hexgait.errors import FaultError, HexgaitError
 from hexgait.hardware.control_table import (
     CURRENT_UNIT_P2,
+    P1_OVERHEAT,
+    P1_OVERLOAD,
+    P1_VOLTAGE,
     P2_ALERT,
     SPEED_UNIT_P1,
     SPEED_UNIT_P2,
     TABLES,
     alarms,
 )
+from hexgait.hardware.protocol import PING
+
+try:  # pyserial's SerialException is an OSError; on POSIX its tcflush raises termios.error
+    import termios
+
+    _PORT_ERRORS: tuple[type[BaseException], ...] = (OSError, termios.error)
+except ImportError:
+    _PORT_ERRORS = (OSError,)
 
 DEFAULT_BAUD = 1_000_000
 DEFAULT_RETRIES = 3
+_ALARM_BITS = {1: P1_OVERLOAD | P1_OVERHEAT | P1_VOLTAGE, 2: P2_ALERT}  # status error bits that report, not refuse
+_LATE_WAIT = 0.1  # s to wait after a scan in which some servos did not answer: a late reply may still be on its way
+_SETTLE = 0.035  # s after a failed exchange: the SDK's own wait for a status packet (2 × its 16 ms latency timer + 2)
+_T = TypeVar("_T")
 
 
 class BusError(FaultError):
     """The bus failed after its retries, or a servo raised an alarm."""
+
+
+class PortError(BusError):
+    """The serial port itself failed (an unplugged adapter, a vanished pty): no exchange can be tried again."""
+
+
+class ServoConfigurationError(HexgaitError):
+    """A servo set up so that the walk cannot run as described (Status Return Level 0, a mode that ignores Goal
+    Position, firmware limits narrower than the robot description's): refused before anything moves."""
 
 
 @dataclass(frozen=True)
@@ -39,6 +75,45 @@ class ServoInfo:
     position: int
 
 
+@dataclass(frozen=True)
+class ServoState:
+    """The state of servos, in the order asked: ``position`` (ticks), ``speed`` (rad/s, servo sense), ``load``
+    (fraction of the maximum torque for 1.0, current in A for 2.0), ``temperature`` (°C), each of shape (n,); and
+    ``alarms``, servo ID → the names of its alarms, for servos that report any."""
+
+    position: np.ndarray
+    speed: np.ndarray
+    load: np.ndarray
+    temperature: np.ndarray
+    alarms: dict[int, list[str]]
+
+
+@dataclass(frozen=True)
+class GoalRange:
+    """The Goal Positions a servo's firmware accepts now: its mode, the bounds in ticks (None when the mode does not
+    follow Goal Position at all) and the control table items they come from."""
+
+    mode: str
+    low: int | None
+    high: int | None
+    source: str
+
+
+@dataclass(frozen=True)
+class _Reply:
+    """One status packet as the SDK delivered it: its result code, error byte and data."""
+
+    result: int
+    error: int = 0
+    data: bytes = b""
+
+
+def exception_name(exc: BaseException) -> str:
+    """``IndexError``, ``termios.error``: the type of an exception as a reader finds it."""
+    kind = type(exc)
+    return kind.__qualname__ if kind.__module__ == "builtins" else f"{kind.__module__}.{kind.__qualname__}"
+
+
 def _sdk() -> object:
     try:
         import dynamixel_sdk
@@ -48,13 +123,21 @@ def _sdk() -> object:
 
 
 class ServoBus:
-    """An open port to a chain of MX-106 servos."""
+    """An open port to a chain of MX-106 servos. ``late_replies`` counts the status packets that arrived after the
+    SDK had stopped waiting for them (found waiting before an exchange), since the last :meth:`scan`.
+
+    After an exchange that failed, the next one waits first as long as the SDK waits for a reply: a late answer to the
+    failed one arrives meanwhile and is flushed (and counted) instead of passing for the answer to the next, which the
+    SDK would take it for if it came from the same servo — it matches replies by ID alone and cuts their data to the
+    length it asked for."""
 
     def __init__(self, port: str, protocol: int = 1, baud: int = DEFAULT_BAUD, retries: int = DEFAULT_RETRIES) -> None:
         if protocol not in TABLES:
             raise HexgaitError(f"protocol {protocol}: must be 1 (MX-106T firmware 1.0) or 2 (firmware 2.0)")
         self.sdk = _sdk()
         self.protocol, self.table, self.retries = protocol, TABLES[protocol], retries
+        self.late_replies = 0
+        self._unsettled = False  # the last exchange failed: late bytes may still be on their way
         self.port = self.sdk.PortHandler(port)
         try:
             opened = self.port.openPort()
@@ -65,124 +148,303 @@ class ServoBus:
         self.packet = self.sdk.PacketHandler(float(protocol))
 
     def close(self) -> None:
-        self.port.closePort()
+        """Close the port; a port that already failed closes without a word."""
+        with contextlib.suppress(*_PORT_ERRORS):
+            self.port.closePort()
 
-    def _result(self, result: int) -> str:
-        return self.packet.getTxRxResult(result)
+    # --- one exchange -------------------------------------------------------------------------------------------
 
-    def ping(self, servo_id: int) -> tuple[int, int] | None:
-        """(model number, status error byte) of a servo, or None when it does not answer."""
+    def _exchange(self, run: Callable[[], _T], corrupt: _T) -> _T:
+        """One SDK exchange; ``corrupt`` stands for its result when the SDK trips over a short reply, and a failing
+        port raises :class:`PortError`."""
+        try:
+            if self._unsettled:
+                time.sleep(_SETTLE)
+                self._unsettled = False
+            self.late_replies += bool(self.port.getBytesAvailable())  # a reply that came after the SDK gave up
+            return run()
+        except IndexError:  # the SDK indexed a reply shorter than it expects
+            self._unsettled = True
+            return corrupt
+        except _PORT_ERRORS as exc:
+            raise PortError(
+                f"the serial port {self.port.getPortName()!r} failed: {exception_name(exc)}: {exc}"
+            ) from exc
+        finally:
+            self.port.is_using = False  # an exception inside the SDK would leave the port busy for good
+
+    def _accept(self, reply: _Reply, length: int) -> bool:
+        """Whether ``reply`` is a valid answer of ``length`` data bytes; after one that is not, the next exchange
+        waits for late bytes first."""
+        refused = reply.error & ~_ALARM_BITS[self.protocol]
+        valid = reply.result == self.sdk.COMM_SUCCESS and not refused and len(reply.data) == length
+        self._unsettled |= not valid
+        return valid
+
+    def _describe(self, reply: _Reply, length: int) -> str:
+        """Why ``reply`` is not a valid answer of ``length`` bytes."""
+        if reply.result != self.sdk.COMM_SUCCESS:
+            return self.packet.getTxRxResult(reply.result)
+        refused = reply.error & ~_ALARM_BITS[self.protocol]
+        if refused:
+            return f"refused with status error 0x{refused:02X}: {self.packet.getRxPacketError(refused)}"
+        return f"{len(reply.data)} data bytes for {length}: a late reply to an earlier request"
+
+    # --- ping and scan ------------------------------------------------------------------------------------------
+
+    def _ping_once(self, servo_id: int) -> _Reply:
+        if self.protocol == 2:
+            _model, result, error = self.packet.ping(self.port, servo_id)
+            return _Reply(result, error)
+        # The SDK's 1.0 ping reads the model number too, which a servo at Status Return Level 0 never answers.
+        _packet, result, error = self.packet.txRxPacket(self.port, [0xFF, 0xFF, servo_id, 2, PING, 0])
+        return _Reply(result, error)
+
+    def ping(self, servo_id: int) -> int | None:
+        """The status error byte of the servo's answer to Ping; None when it does not answer. A servo that answers
+        with corrupt packets only raises :class:`BusError`."""
+        failure = None
         for _ in range(self.retries):
-            model, result, error = self.packet.ping(self.port, servo_id)
-            if result == self.sdk.COMM_SUCCESS:
-                return model, error
-            if result == self.sdk.COMM_RX_TIMEOUT:
-                continue
+            reply = self._exchange(lambda: self._ping_once(servo_id), _Reply(self.sdk.COMM_RX_CORRUPT))
+            if self._accept(reply, 0):
+                return reply.error
+            if reply.result != self.sdk.COMM_RX_TIMEOUT:
+                failure = reply
+        if failure is not None:
+            raise BusError(
+                f"servo {servo_id} answers Ping with corrupt packets ({self._describe(failure, 0)}, {self.retries} "
+                "tries): a damaged cable, noise on the line, a wrong baud rate or two servos with one ID"
+            )
         return None
 
     def scan(self, ids: list[int]) -> dict[int, ServoInfo]:
-        """The servos among ``ids`` that answer, with their model, firmware and position."""
+        """The servos among ``ids`` that answer, with their model, firmware and position.
+
+        A bus whose replies come later than the SDK waits for them is refused (:class:`BusError`), so that a slow
+        bus is not mistaken for missing servos; so is one with corrupt replies. A servo that answers Ping but no Read
+        is refused as at Status Return Level 0 (:class:`ServoConfigurationError`)."""
+        self.late_replies = 0
         found = {}
         for servo_id in ids:
-            pinged = self.ping(servo_id)
-            if pinged is None:
+            if self.ping(servo_id) is None:
                 continue
-            firmware = self.read(servo_id, "firmware")
-            position = self.read(servo_id, "present_position")
-            found[servo_id] = ServoInfo(servo_id, pinged[0], firmware, position)
+            model, firmware, position = (
+                self.read(servo_id, n) for n in ("model_number", "firmware", "present_position")
+            )
+            found[servo_id] = ServoInfo(servo_id, model, firmware, position)
+        if len(found) < len(ids):
+            time.sleep(_LATE_WAIT)
+            self._exchange(lambda: None, None)  # nothing is sent: what came in meanwhile is counted
+        if self.late_replies:
+            raise self._too_late()
         return found
 
-    def read(self, servo_id: int, name: str) -> int:
-        f = self.table.field(name)
-        reader = {1: self.packet.read1ByteTxRx, 2: self.packet.read2ByteTxRx, 4: self.packet.read4ByteTxRx}[f.size]
-        for _ in range(self.retries):
-            value, result, _error = reader(self.port, servo_id, f.address)
-            if result == self.sdk.COMM_SUCCESS:
-                return int(value)
-        raise BusError(f"reading {name} of servo {servo_id} failed {self.retries} times: {self._result(result)}")
-
-    def alarms(self, ids: list[int]) -> dict[int, list[str]]:
-        """Overload, overheating and voltage alarms of the servos, from their status (and, 2.0, their Hardware
-        Error Status); servos without alarms are left out."""
-        raised = {}
-        for servo_id in ids:
-            pinged = self.ping(servo_id)
-            if pinged is None:
-                raise BusError(f"servo {servo_id} stopped answering ({self.retries} pings)")
-            error = pinged[1]
-            if self.protocol == 2:
-                error = self.read(servo_id, "hardware_error_status") if error & P2_ALERT else 0
-            names = alarms(self.protocol, error)
-            if names:
-                raised[servo_id] = names
-        return raised
-
-    def sync_write(self, name: str, values: dict[int, int]) -> None:
-        """One Sync Write of ``name`` to every servo in ``values`` (no reply is expected)."""
-        f = self.table.field(name)
-        group = self.sdk.GroupSyncWrite(self.port, self.packet, f.address, f.size)
-        for servo_id, value in values.items():
-            group.addParam(servo_id, list(int(value).to_bytes(f.size, "little", signed=value < 0)))
-        for _ in range(self.retries):
-            result = group.txPacket()
-            if result == self.sdk.COMM_SUCCESS:
-                return
-        raise BusError(f"Sync Write of {name} failed {self.retries} times: {self._result(result)}")
-
-    def set_torque(self, ids: list[int], enabled: bool) -> None:
-        self.sync_write("torque_enable", dict.fromkeys(ids, int(enabled)))
-
-    def read_state(self, ids: list[int]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Present position (ticks), speed (rad/s, servo sense), load (fraction of the maximum torque for 1.0,
-        current in A for 2.0) and temperature (°C) of every servo, in the order of ``ids``."""
-        address, length = self.table.state_block
-        for _ in range(self.retries):
-            blocks, result = self._read_blocks(ids, address, length)
-            if len(blocks) == len(ids):
-                return self._decode_state(blocks, ids)
-        missing = [i for i in ids if i not in blocks]
-        raise BusError(
-            f"reading the servos' state failed {self.retries} times ({self._result(result)}); "
-            f"no valid answer from servos {missing}"
+    def _too_late(self) -> BusError:
+        late = self.late_replies
+        return BusError(
+            f"the servos answer too late: {late} {'reply' if late == 1 else 'replies'} came after the SDK had "
+            "stopped waiting: the bus is too slow to be scanned, let alone walked (a USB adapter's latency timer "
+            "above 1 ms, a long Return Delay Time)"
         )
 
-    def _read_blocks(self, ids: list[int], address: int, length: int) -> tuple[dict[int, bytes], int]:
-        """One Bulk Read (1.0) or Sync Read (2.0) of the same block of every servo."""
+    # --- reads --------------------------------------------------------------------------------------------------
+
+    def _read_once(self, servo_id: int, address: int, length: int) -> _Reply:
+        data, result, error = self.packet.readTxRx(self.port, servo_id, address, length)
+        return _Reply(result, error, bytes(data))
+
+    def read(self, servo_id: int, name: str) -> int:
+        """One control table item of one servo. :class:`BusError` when no valid answer comes in the retries;
+        :class:`ServoConfigurationError` when the servo answers Ping but never Read (Status Return Level 0)."""
+        item = self.table.field(name)
+        late = self.late_replies
+        for _ in range(self.retries):
+            reply = self._exchange(
+                lambda: self._read_once(servo_id, item.address, item.size), _Reply(self.sdk.COMM_RX_CORRUPT)
+            )
+            if self._accept(reply, item.size):
+                return item.decode(reply.data)
+        self._exchange(lambda: None, None)  # nothing is sent: a late answer to the last try is counted
+        if self.late_replies > late:
+            raise self._too_late()
+        if reply.result == self.sdk.COMM_RX_TIMEOUT and self.ping(servo_id) is not None:
+            level = self.table.field("status_return_level").address
+            raise ServoConfigurationError(
+                f"servo {servo_id} answers Ping but not Read: its Status Return Level (address {level}) is 0, "
+                "under which a servo answers Ping only; the walk needs the answers to Read, Sync Read and Bulk Read: "
+                "set it to 1 or 2 (Dynamixel Wizard); nothing was moved"
+            )
+        raise BusError(
+            f"reading {name} of servo {servo_id} failed {self.retries} times: {self._describe(reply, item.size)}"
+        )
+
+    def _group_read_once(self, ids: list[int], address: int, length: int, wait: float | None) -> dict[int, _Reply]:
+        """One Bulk Read (1.0) or Sync Read (2.0) of the same block of every servo: each one's reply, waited for
+        ``wait`` s, or the SDK's own time if longer."""
         if self.protocol == 2:
             group = self.sdk.GroupSyncRead(self.port, self.packet, address, length)
             for servo_id in ids:
                 group.addParam(servo_id)
-            result = group.txRxPacket()
-            blocks = {i: bytes(group.data_dict[i][:length]) for i in ids if group.isAvailable(i, address, length)}
-            return (blocks if result == self.sdk.COMM_SUCCESS else {}), result
-        # Protocol 1.0: the SDK's own Bulk Read packets; its GroupBulkRead wrapper passes Protocol 2.0's arguments to
-        # Protocol 1.0's bulkReadTx in dynamixel-sdk 3.8 and 4.x, so the group is assembled here.
-        param = [byte for servo_id in ids for byte in (length, servo_id, address)]
-        result = self.packet.bulkReadTx(self.port, param, len(param))
-        blocks = {}
-        if result == self.sdk.COMM_SUCCESS:
-            for servo_id in ids:
-                data, result, _error = self.packet.readRx(self.port, servo_id, length)
-                if result != self.sdk.COMM_SUCCESS:
-                    break
-                blocks[servo_id] = bytes(data)
-        return blocks, result
-
-    def _decode_state(self, blocks: dict[int, bytes], ids: list[int]) -> tuple[np.ndarray, ...]:
-        rows = []
+            result = group.txPacket()
+        else:
+            # The SDK's own Bulk Read packets: its GroupBulkRead wrapper passes Protocol 2.0's arguments to Protocol
+            # 1.0's bulkReadTx in dynamixel-sdk 3.8 and 4.x. Either way the replies are taken one by one, which keeps
+            # each servo's error byte (GroupSyncRead drops it).
+            param = [byte for servo_id in ids for byte in (length, servo_id, address)]
+            result = self.packet.bulkReadTx(self.port, param, len(param))
+        if result != self.sdk.COMM_SUCCESS:
+            return dict.fromkeys(ids, _Reply(result))
+        if wait is not None:
+            self.port.setPacketTimeoutMillis(max(self.port.packet_timeout, wait * 1000.0))
+        replies = {}
         for servo_id in ids:
-            block = blocks[servo_id]
-            if self.protocol == 1:  # position 36, speed 38, load 40, voltage 42, temperature 43
-                position = int.from_bytes(block[0:2], "little")
-                speed_raw, load_raw = int.from_bytes(block[2:4], "little"), int.from_bytes(block[4:6], "little")
-                speed = (speed_raw & 1023) * SPEED_UNIT_P1 * (-1 if speed_raw & 1024 else 1)
-                load = (load_raw & 1023) / 1023 * (-1 if load_raw & 1024 else 1)
-                temperature = block[7]
-            else:  # current 126, velocity 128, position 132, …, temperature 146
-                load = int.from_bytes(block[0:2], "little", signed=True) * CURRENT_UNIT_P2
-                speed = int.from_bytes(block[2:6], "little", signed=True) * SPEED_UNIT_P2
-                position = int.from_bytes(block[6:10], "little", signed=True)
-                temperature = block[20]
-            rows.append((position, speed, load, temperature))
+            data, result, error = self.packet.readRx(self.port, servo_id, length)
+            replies[servo_id] = _Reply(result, error, bytes(data))
+        return replies
+
+    def _group_read(
+        self, ids: list[int], address: int, length: int, what: str, partial: bool, wait: float | None = None
+    ) -> dict[int, _Reply]:
+        """The valid replies of a group read, the servos without one asked again up to the retries. Servos that never
+        gave one raise :class:`BusError` — with ``partial``, only when not one servo did."""
+        valid: dict[int, _Reply] = {}
+        failure = _Reply(self.sdk.COMM_RX_TIMEOUT)
+        for _ in range(self.retries):
+            asked = [i for i in ids if i not in valid]
+            replies = self._exchange(
+                lambda asked=asked: self._group_read_once(asked, address, length, wait),
+                dict.fromkeys(asked, _Reply(self.sdk.COMM_RX_CORRUPT)),
+            )
+            for servo_id, reply in replies.items():
+                if self._accept(reply, length):
+                    valid[servo_id] = reply
+                elif failure.result == self.sdk.COMM_RX_TIMEOUT:  # a more telling failure than a timeout is kept
+                    failure = reply
+            if len(valid) == len(ids):
+                break
+        missing = [i for i in ids if i not in valid]
+        if missing and not (partial and valid):
+            which = f"any of the {len(ids)} servos" if len(missing) == len(ids) else f"servos {missing}"
+            raise BusError(
+                f"{what} failed {self.retries} times ({self._describe(failure, length)}); no valid answer from {which}"
+            )
+        return {i: valid[i] for i in ids if i in valid}
+
+    def read_items(
+        self, ids: list[int], names: tuple[str, ...], partial: bool = False, wait: float | None = None
+    ) -> dict[int, dict[str, int]]:
+        """Control table items of every servo, in one group read of the block that spans them: servo ID → item name
+        → value. With ``partial``, servos without a valid answer are left out (:class:`BusError` when none gave one);
+        otherwise they raise :class:`BusError`. ``wait`` as for :meth:`read_state`."""
+        items = [self.table.field(name) for name in names]
+        address = min(item.address for item in items)
+        length = max(item.end for item in items) - address
+        replies = self._group_read(ids, address, length, f"reading {', '.join(names)}", partial, wait)
+        return {
+            servo_id: {
+                item.name: item.decode(reply.data[item.address - address : item.end - address]) for item in items
+            }
+            for servo_id, reply in replies.items()
+        }
+
+    def torque(self, ids: list[int], wait: float | None = None) -> dict[int, bool]:
+        """Torque Enable of the servos that answer (the others are left out; :class:`BusError` when none does);
+        ``wait`` as for :meth:`read_state`."""
+        rows = self.read_items(ids, ("torque_enable",), partial=True, wait=wait)
+        return {servo_id: bool(row["torque_enable"]) for servo_id, row in rows.items()}
+
+    def goal_ranges(self, ids: list[int]) -> dict[int, GoalRange]:
+        """The Goal Positions each servo's firmware accepts now, from its mode and position limits (1.0: CW/CCW
+        Angle Limit; 2.0: Operating Mode and Min/Max Position Limit). A goal outside them is refused by the servo —
+        under a Sync Write, which has no reply, silently."""
+        goal = self.table.field("goal_position")
+        if self.protocol == 1:
+            rows = self.read_items(ids, ("cw_angle_limit", "ccw_angle_limit"))
+            return {
+                i: _range_p1(row["cw_angle_limit"], row["ccw_angle_limit"], goal.low, goal.high)
+                for i, row in rows.items()
+            }
+        rows = self.read_items(ids, ("operating_mode", "max_position_limit", "min_position_limit"))
+        return {i: _range_p2(row, goal.low, goal.high) for i, row in rows.items()}
+
+    def read_state(self, ids: list[int], wait: float | None = None) -> ServoState:
+        """Present position, speed, load and temperature of every servo, and the alarms their status packets
+        report (2.0: the Hardware Error Status of a servo whose alert bit is set). ``wait``: s to wait for the
+        replies, when longer than the SDK's own time (about 38 ms for 24 servos), so that a slow bus is measured
+        as slow rather than taken for a silent one."""
+        address, length = self.table.state_block
+        replies = self._group_read(ids, address, length, "reading the servos' state", partial=False, wait=wait)
+        rows = [_decode_state(self.protocol, replies[i].data) for i in ids]
         position, speed, load, temperature = (np.array(column) for column in zip(*rows, strict=True))
-        return position, speed, load, temperature
+        raised = {i: self._alarms(i, replies[i].error) for i in ids if replies[i].error & _ALARM_BITS[self.protocol]}
+        return ServoState(position, speed, load, temperature, raised)
+
+    def _alarms(self, servo_id: int, error: int) -> list[str]:
+        if self.protocol == 1:
+            return alarms(1, error)
+        hardware = self.read(servo_id, "hardware_error_status")
+        return alarms(2, hardware) or [f"Hardware Error Status 0x{hardware:02X}"]
+
+    # --- writes -------------------------------------------------------------------------------------------------
+
+    def sync_write(self, name: str, values: dict[int, int]) -> None:
+        """One Sync Write of ``name`` to every servo in ``values`` (no reply is expected)."""
+        item = self.table.field(name)
+        group = self.sdk.GroupSyncWrite(self.port, self.packet, item.address, item.size)
+        for servo_id, value in values.items():
+            group.addParam(servo_id, list(item.encode(int(value))))
+        for _ in range(self.retries):
+            result = self._exchange(group.txPacket, self.sdk.COMM_TX_FAIL)
+            if result == self.sdk.COMM_SUCCESS:
+                return
+            self._unsettled = True
+        raise BusError(f"Sync Write of {name} failed {self.retries} times: {self.packet.getTxRxResult(result)}")
+
+    def set_torque(self, ids: list[int], enabled: bool) -> None:
+        self.sync_write("torque_enable", dict.fromkeys(ids, int(enabled)))
+
+
+def _range_p1(cw: int, ccw: int, low: int, high: int) -> GoalRange:
+    """Firmware 1.0: Wheel Mode (both angle limits 0), Multi-turn Mode (both 4095), or Joint Mode between them."""
+    if cw == ccw == 0:
+        return GoalRange("Wheel Mode", None, None, "CW/CCW Angle Limit 0/0")
+    if cw == ccw == 4095:
+        return GoalRange("Multi-turn Mode", low, high, "CW/CCW Angle Limit 4095/4095")
+    return GoalRange("Joint Mode", cw, ccw, "CW/CCW Angle Limit")
+
+
+_P2_MODES = {
+    0: "Current Control Mode",
+    1: "Velocity Control Mode",
+    3: "Position Control Mode",
+    4: "Extended Position Control Mode",
+    5: "Current-based Position Control Mode",
+    16: "PWM Control Mode",
+}
+
+
+def _range_p2(row: dict[str, int], low: int, high: int) -> GoalRange:
+    """Firmware 2.0: Min/Max Position Limit bound the goal in Position Control Mode only; modes 4 and 5 take the
+    extended range; the others ignore Goal Position."""
+    mode = row["operating_mode"]
+    name = _P2_MODES.get(mode, f"Operating Mode {mode}")
+    if mode == 3:
+        return GoalRange(name, row["min_position_limit"], row["max_position_limit"], "Min/Max Position Limit")
+    if mode in (4, 5):
+        return GoalRange(name, low, high, "the extended position range")
+    return GoalRange(name, None, None, f"Operating Mode {mode}")
+
+
+def _decode_state(protocol: int, block: bytes) -> tuple[int, float, float, int]:
+    """(position, speed, load, temperature) from a state block."""
+    if protocol == 1:  # position 36, speed 38, load 40, voltage 42, temperature 43
+        position = int.from_bytes(block[0:2], "little")
+        speed_raw, load_raw = int.from_bytes(block[2:4], "little"), int.from_bytes(block[4:6], "little")
+        speed = (speed_raw & 1023) * SPEED_UNIT_P1 * (-1 if speed_raw & 1024 else 1)
+        load = (load_raw & 1023) / 1023 * (-1 if load_raw & 1024 else 1)
+        return position, speed, load, block[7]
+    # current 126, velocity 128, position 132, …, temperature 146
+    load = int.from_bytes(block[0:2], "little", signed=True) * CURRENT_UNIT_P2
+    speed = int.from_bytes(block[2:6], "little", signed=True) * SPEED_UNIT_P2
+    position = int.from_bytes(block[6:10], "little", signed=True)
+    return position, speed, load, block[20]

@@ -1,41 +1,63 @@
 """The gait on the real robot: the very generator and kinematics of the simulation, sent to the servo bus at the
-control rate, with the safety a first power-up needs.
+control rate, with the safety a first power-up needs and a safe end whatever happens (docs/hardware.md).
 
-1. Every tick's targets are computed first — the gait refuses unreachable targets and joint-limit violations, the
+1. SIGINT and SIGTERM are turned into a request to stop before anything is sent (the command line does it first of
+   all); from then on a signal at any moment is a clean stop.
+2. Every tick's targets are computed first — the gait refuses unreachable targets and joint-limit violations, the
    servo map refuses ticks outside the servos' limits — so nothing moves unless the whole walk can be sent.
-2. The bus is scanned; a missing servo stops the start, listing the IDs found and those expected.
-3. The legs move slowly (``homing_speed``) in a straight line in joint space from wherever they are to the standing
-   stance, then the gait runs: one Sync Write of all 24 goal positions per tick; the state (position, speed, load)
-   read back every ``read_every`` ticks; the servos' alarms checked once a second.
-4. Ctrl-C or SIGTERM stops the gait where it is (the servos hold their last goals); a communication failure that
-   survives the bus's retries, or a servo alarm, stops it too. On every stop the servos are left in the configured
-   state: torque held at the current goals, or released.
+3. Start-up checks, before anything moves. Refused as mistakes of the set-up (:class:`~hexgait.errors.HexgaitError`,
+   exit status 2): a missing servo (listing the IDs found and those expected), a servo at Status Return Level 0, in
+   a mode that ignores Goal Position, or with firmware position limits narrower than the description's
+   ``tick_limits``, a leg outside its limits. Refused as machine faults (:class:`WalkFault`, exit status 1): corrupt
+   or late replies, a bus too slow for the control rate (the fastest of three state reads longer than a period), an
+   alarm (overload, overheating, input voltage) already raised. Return Delay Time is set to 0 where it is not.
+4. The legs move slowly (``homing_speed``) in a straight line in joint space from wherever they are to the standing
+   stance, then the gait runs: one Sync Write of all 24 goal positions per tick, tick k at k / rate on an absolute
+   schedule; the state (position, speed, load) and the alarms its status packets carry read back every
+   ``read_every`` ticks.
+5. The deadline: a tick that cannot leave within half a period of its moment (25 ms at 20 Hz) stops the walk, with
+   the measured period. The schedule being absolute, the same rule bounds a rolling overrun: a loop x % slower than
+   its rate is 50 % late after 50 / x ticks (10 %: 5 ticks, 0.25 s at 20 Hz).
+6. Every path out — the end of the gait, a signal, a fault, any exception at all — leaves the servos in the
+   ``on_exit`` state once a goal was sent: ``hold`` (torque on at the last goals) or ``release`` (Torque Enable 0),
+   verified by reading Torque Enable back, and says so: "servos released (torque off, verified on all 24)", or what
+   could not be done ("could not release the servos: the bus does not answer (…); CUT THE POWER"). Before the first
+   goal nothing was moved and nothing is sent on the way out: the servos stay as they were found.
 """
 
 from __future__ import annotations
 
+import collections
 import contextlib
+import gc
 import math
 import signal
 import time
-from collections.abc import Callable
+import traceback
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from hexgait.description import RobotDescription
-from hexgait.errors import HexgaitError
+from hexgait.errors import FaultError, HexgaitError
 from hexgait.gait import GaitGenerator, GaitParameters
-from hexgait.hardware.bus import BusError, ServoBus
+from hexgait.hardware.bus import BusError, ServoBus, ServoConfigurationError, exception_name
 from hexgait.hardware.mapping import ServoMap
 
 ON_EXIT = ("hold", "release")
 DEFAULT_HOMING_SPEED = 0.3  # rad/s of the fastest joint while moving to the stance
-_ALARM_PERIOD = 1.0  # s between alarm checks
+LATE_BUDGET = 0.5  # periods a tick may leave after its moment, by default, before the walk is stopped
+_PACE_READS = 3  # state reads timed at start-up; the fastest must fit in a period
 
 
 class MissingServos(HexgaitError):  # noqa: N818 - it is a refusal to start
     """Some expected servos do not answer."""
+
+
+class DeadlineMissed(FaultError):  # noqa: N818 - named for what happened
+    """The control loop fell further behind its schedule than its budget allows."""
 
 
 @dataclass(frozen=True)
@@ -43,7 +65,8 @@ class HardwareLog:
     """What a hardware walk sent and read. ``t`` (n,) s since the gait started; ``q_target`` (n, 24) rad sent at
     each tick; ``q`` (rad), ``omega`` (rad/s), ``tau`` (N·m, from Present Load × stall torque with Protocol 1.0 or
     Present Current × Kt with 2.0) (n, 24) read back, NaN at ticks without a read; ``goal_ticks`` (n, 24);
-    ``stop_reason``: "finished", "signal", or the fault's message."""
+    ``stop_reason``: "finished", "signal", or the fault's cause; ``safe_state``: what became of the servos, as read
+    back ("servos hold their last goals (torque on, verified on all 24)", "nothing was moved", …)."""
 
     t: np.ndarray
     q_target: np.ndarray
@@ -52,6 +75,16 @@ class HardwareLog:
     omega: np.ndarray
     tau: np.ndarray
     stop_reason: str
+    safe_state: str
+
+
+class WalkFault(FaultError):  # noqa: N818 - named like FaultError, whose kind it is
+    """A hardware walk stopped by a fault: the message names the cause, where the walk was, and what became of the
+    servos; ``log`` holds what was sent and read until then; ``__cause__`` is the original exception."""
+
+    def __init__(self, message: str, log: HardwareLog) -> None:
+        super().__init__(message)
+        self.log = log
 
 
 def run_hardware_walk(
@@ -63,131 +96,388 @@ def run_hardware_walk(
     on_exit: str = "hold",
     homing_speed: float = DEFAULT_HOMING_SPEED,
     progress: Callable[[str], None] | None = None,
+    stop: StopOnSignal | None = None,
+    late_budget: float | None = None,
 ) -> HardwareLog:
-    """Walk ``cycles`` gait cycles on the robot behind ``bus``; see the module docstring for the safety rules."""
+    """Walk ``cycles`` gait cycles on the robot behind ``bus``; see the module docstring for the safety rules.
+
+    Args:
+        cycles: whole gait cycles to walk.
+        read_every: read the state (and the alarms) every this many ticks, at most once per second's ticks.
+        on_exit: "hold" or "release", the servos' state on every way out.
+        homing_speed: rad/s of the fastest joint on the way to the standing stance.
+        progress: called with a line for the user at each stage.
+        stop: the signal handlers to honour, when the caller installed them earlier (the command line does, first
+            thing); by default they are installed here, for the duration of the walk.
+        late_budget: s a tick may leave after its moment before the walk is stopped (default
+            :data:`LATE_BUDGET` periods: 25 ms at 20 Hz).
+
+    Returns the log when the gait finished or a signal stopped it (``stop_reason`` "finished" or "signal") and the
+    servos were verified in the ``on_exit`` state. Raises :class:`~hexgait.errors.HexgaitError` for a refusal before
+    anything moved, and :class:`WalkFault` for everything else.
+    """
     if on_exit not in ON_EXIT:
         raise HexgaitError(f"on-exit {on_exit!r}: choose hold or release")
-    if read_every < 1:
-        raise HexgaitError(f"read every {read_every} ticks: must be >= 1")
+    if not 1 <= read_every <= gait.rate:
+        raise HexgaitError(
+            f"read every {read_every} ticks: must be in [1, {math.floor(gait.rate)}] at {gait.rate:g} Hz, so that "
+            "the alarms are read at least once a second"
+        )
     if not 0 < homing_speed <= robot.servo.speed_limit:
         raise HexgaitError(f"homing speed {homing_speed} rad/s: must be in (0, {robot.servo.speed_limit:.3f}]")
-    servos = ServoMap.from_robot(robot)
-    ids = [int(i) for i in servos.ids]
-    generator = GaitGenerator(robot, gait)
-    stance = generator.standing_stance().q.ravel()
-    targets = np.array([generator.step().q.ravel() for _ in range(cycles * gait.ticks_per_cycle)])
-    goal_ticks = servos.to_ticks(targets)  # refuses before anything moves
-    servos.to_ticks(stance)
+    late_budget = LATE_BUDGET / gait.rate if late_budget is None else late_budget
+    if not late_budget > 0:
+        raise HexgaitError(f"late budget {late_budget} s: must be > 0")
+    stop = stop or StopOnSignal()
+    with stop:
+        walk = _Walk(robot, gait, bus, cycles, read_every, on_exit, homing_speed, late_budget, progress, stop)
+        try:
+            with _without_collector_pauses():
+                reason = walk.run()
+        except HexgaitError as exc:
+            if not walk.armed:
+                raise  # a refusal: nothing was moved
+            raise walk.fault(exc) from exc
+        except BaseException as exc:  # whatever it is, the servos are left safe and the user told
+            raise walk.fault(exc) from exc
+        return walk.finish(reason)
 
-    found = bus.scan(ids)
-    missing = [i for i in ids if i not in found]
-    if missing:
-        raise MissingServos(
-            f"servos {missing} do not answer ({', '.join(servos.joint_of(i) for i in missing)}); "
-            f"found {sorted(found)}, expected {ids}; nothing was moved"
-        )
-    period = 1.0 / gait.rate
-    stop = _StopOnSignal()
-    log = _Log(len(targets))
-    reason = "finished"
+
+def describe_exception(exc: BaseException) -> str:
+    """One line naming what went wrong: hexgait's own errors by their message; anything else by who raised it, its
+    type and message, and the line it came from."""
+    if isinstance(exc, HexgaitError | FaultError):
+        return str(exc)
+    frames = traceback.extract_tb(exc.__traceback__)
+    files = [Path(frame.filename).parts for frame in frames]
+    if isinstance(exc, OSError) or type(exc).__module__ == "termios" or any("serial" in parts for parts in files):
+        origin = "the serial port or the operating system failed"
+    elif any("dynamixel_sdk" in parts for parts in files):
+        origin = "the servo SDK failed"
+    else:
+        origin = "unexpected error (a bug in hexgait: please report it)"
+    where = f" ({'/'.join(files[-1][-2:])}, line {frames[-1].lineno}, in {frames[-1].name})" if frames else ""
+    return f"{origin}: {exception_name(exc)}: {exc}{where}"
+
+
+@contextlib.contextmanager
+def _without_collector_pauses() -> Iterator[None]:
+    """No pause of Python's garbage collector in the control loop: a full collection of the 140,000 objects that
+    NumPy, MuJoCo and hexgait leave takes over 100 ms on a busy machine (measured), two 20 Hz ticks. The objects alive
+    before the walk are frozen out of its reach and the collector is off until the walk ends (the loop makes no
+    cyclic garbage)."""
+    enabled = gc.isenabled()
+    gc.collect()
+    gc.freeze()
+    gc.disable()
     try:
-        with stop:
-            present = servos.to_angles(np.array([found[i].position for i in ids]))
-            bus.sync_write("goal_position", dict(zip(ids, servos.to_ticks(present), strict=True)))
-            bus.set_torque(ids, True)
-            _home(bus, servos, ids, present, stance, homing_speed, period, stop, progress)
-            if progress:
-                progress(f"walking {cycles} cycle(s), {len(targets)} ticks at {gait.rate:g} Hz")
-            started = time.perf_counter()
-            last_alarm_check = started
-            for tick, ticks in enumerate(goal_ticks):
-                if stop.requested:
-                    reason = "signal"
-                    break
-                _wait_until(started + tick * period)
-                bus.sync_write("goal_position", dict(zip(ids, ticks, strict=True)))
-                log.sent(tick, time.perf_counter() - started, targets[tick], ticks)
-                if tick % read_every == 0:
-                    position, speed, load, _temperature = bus.read_state(ids)
-                    torque = load * (robot.servo.stall_torque if bus.protocol == 1 else robot.servo.torque_constant)
-                    log.read(tick, servos.to_angles(position), speed * servos.directions, torque * servos.directions)
-                if time.perf_counter() - last_alarm_check >= _ALARM_PERIOD:
-                    last_alarm_check = time.perf_counter()
-                    raised = bus.alarms(ids)
-                    if raised:
-                        raise BusError(
-                            "servo alarm: "
-                            + "; ".join(f"{i} ({servos.joint_of(i)}): {', '.join(a)}" for i, a in raised.items())
-                        )
-    except BusError as exc:
-        _leave_safe(bus, ids, on_exit)
-        raise BusError(f"{exc}; the gait was stopped and the servos {_state(on_exit)}") from None
-    _leave_safe(bus, ids, on_exit)
-    return log.result(reason)
+        yield
+    finally:
+        gc.unfreeze()
+        if enabled:
+            gc.enable()
 
 
-def _home(
-    bus: ServoBus,
-    servos: ServoMap,
-    ids: list[int],
-    start: np.ndarray,
-    stance: np.ndarray,
-    speed: float,
-    period: float,
-    stop: _StopOnSignal,
-    progress: Callable[[str], None] | None,
-) -> None:
-    """Straight line in joint space from ``start`` to the stance, the fastest joint at ``speed``."""
-    distance = float(np.max(np.abs(stance - start)))
-    steps = max(1, math.ceil(distance / speed / period))
-    if progress:
-        progress(f"moving to the standing stance in {steps * period:.1f} s")
-    path = start + np.linspace(0.0, 1.0, steps + 1)[1:, None] * (stance - start)
-    path_ticks = servos.to_ticks(path)  # within limits at both ends, so all along the line: checked anyway
-    began = time.perf_counter()
-    for k, ticks in enumerate(path_ticks):
-        if stop.requested:
-            return
-        _wait_until(began + k * period)
-        bus.sync_write("goal_position", dict(zip(ids, ticks, strict=True)))
-
-
-def _leave_safe(bus: ServoBus, ids: list[int], on_exit: str) -> None:
-    """Hold the last goals (nothing to send) or release the torque; a dead bus cannot be helped, only reported."""
-    if on_exit == "release":
-        with contextlib.suppress(BusError):  # a Sync Write expects no answer; if even sending fails, the bus is gone
-            bus.set_torque(ids, False)
-
-
-def _state(on_exit: str) -> str:
-    return "hold their last goals" if on_exit == "hold" else "were released (torque off)"
-
-
-def _wait_until(moment: float) -> None:
-    delay = moment - time.perf_counter()
-    if delay > 0:
-        time.sleep(delay)
-
-
-class _StopOnSignal:
-    """Turns SIGINT and SIGTERM into a request to stop at the next tick, inside a ``with`` block."""
+class StopOnSignal:
+    """Turns SIGINT and SIGTERM into a request to stop (``requested``) inside a ``with`` block; nested blocks keep
+    the outermost's handlers. Outside the main thread signals stay as they are."""
 
     def __init__(self) -> None:
         self.requested = False
         self._previous: dict[int, object] = {}
+        self._depth = 0
 
-    def __enter__(self) -> _StopOnSignal:
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            with contextlib.suppress(ValueError):  # not the main thread: signals stay as they are
-                self._previous[sig] = signal.signal(sig, self._request)
+    def __enter__(self) -> StopOnSignal:
+        if self._depth == 0:
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                try:
+                    self._previous[sig] = signal.signal(sig, self._request)
+                except ValueError:  # not the main thread
+                    break
+        self._depth += 1
         return self
 
     def __exit__(self, *exc: object) -> None:
-        for sig, handler in self._previous.items():
-            signal.signal(sig, handler)
+        self._depth -= 1
+        if self._depth == 0:
+            for sig, handler in self._previous.items():
+                signal.signal(sig, handler)
+            self._previous.clear()
 
     def _request(self, *_: object) -> None:
         self.requested = True
+
+
+class _Walk:
+    """One walk: the targets, the start-up checks, homing, the gait, and the way out."""
+
+    def __init__(
+        self,
+        robot: RobotDescription,
+        gait: GaitParameters,
+        bus: ServoBus,
+        cycles: int,
+        read_every: int,
+        on_exit: str,
+        homing_speed: float,
+        late_budget: float,
+        progress: Callable[[str], None] | None,
+        stop: StopOnSignal,
+    ) -> None:
+        self.robot, self.gait, self.bus, self.stop = robot, gait, bus, stop
+        self.read_every, self.on_exit, self.homing_speed, self.late_budget = (
+            read_every,
+            on_exit,
+            homing_speed,
+            late_budget,
+        )
+        self.say = progress or (lambda _line: None)
+        self.servos = ServoMap.from_robot(robot)
+        self.ids = [int(i) for i in self.servos.ids]
+        generator = GaitGenerator(robot, gait)
+        self.stance = generator.standing_stance().q.ravel()
+        self.targets = np.array([generator.step().q.ravel() for _ in range(cycles * gait.ticks_per_cycle)])
+        self.goal_ticks = self.servos.to_ticks(self.targets)  # refuses before anything moves
+        self.servos.to_ticks(self.stance)
+        self.period = 1.0 / gait.rate
+        self.reply_wait = self.period + late_budget  # a state read any longer misses the next tick's deadline
+        self.log = _Log(len(self.targets))
+        self.armed = False  # from the first goal sent on, every way out leaves the servos in the on_exit state
+        self.where = "before anything was moved"
+
+    def run(self) -> str:
+        """From the start-up checks to the last tick: "finished", or "signal" when a stop was requested."""
+        if self.stop.requested:
+            return "signal"
+        present = self._check_start()
+        path = self._homing_path(present)
+        if self.stop.requested:
+            return "signal"
+        self.armed = True
+        self.where = "while moving to the standing stance"
+        self.bus.sync_write("goal_position", dict(zip(self.ids, self.servos.to_ticks(present), strict=True)))
+        self.bus.set_torque(self.ids, True)
+        schedule = _Schedule(self.period, self.late_budget, "while moving to the standing stance")
+        for k, ticks in enumerate(path):
+            if self.stop.requested:
+                return "signal"
+            schedule.wait(k)
+            self.bus.sync_write("goal_position", dict(zip(self.ids, ticks, strict=True)))
+        return self._gait()
+
+    def _check_start(self) -> np.ndarray:
+        """The start-up checks of the module docstring; the present joint angles (rad)."""
+        self.say(f"checking the {len(self.ids)} servos (protocol {self.bus.protocol})")
+        found = self.bus.scan(self.ids)
+        missing = [i for i in self.ids if i not in found]
+        if missing:
+            raise MissingServos(
+                f"servos {missing} do not answer ({', '.join(self.servos.joint_of(i) for i in missing)}); "
+                f"found {sorted(found)}, expected {self.ids}; nothing was moved"
+                + ("" if found else " (is the servo power on, and the baud rate the servos' own?)")
+            )
+        present = self.servos.to_angles(np.array([found[i].position for i in self.ids]))
+        self.servos.to_ticks(present)  # a leg outside its limits is refused
+        for check in (self._check_goal_ranges, self._shorten_return_delay, self._check_pace_and_alarms):
+            if self.stop.requested:
+                break
+            check()
+        return present
+
+    def _check_goal_ranges(self) -> None:
+        """The firmware must accept every goal the description allows: a Sync Write outside its limits is dropped
+        without a reply."""
+        ranges = self.bus.goal_ranges(self.ids)
+        for servo_id, (low, high) in zip(self.ids, self.servos.tick_limits, strict=True):
+            firmware, joint = ranges[servo_id], self.servos.joint_of(servo_id)
+            if firmware.low is None or firmware.high is None:
+                wanted = "Joint Mode" if self.bus.protocol == 1 else "Position Control Mode"
+                raise ServoConfigurationError(
+                    f"servo {servo_id} ({joint}) is in {firmware.mode} ({firmware.source}), which ignores Goal "
+                    f"Position: set it to {wanted} (Dynamixel Wizard); nothing was moved"
+                )
+            if low < firmware.low or high > firmware.high:
+                raise ServoConfigurationError(
+                    f"servo {servo_id} ({joint}): the robot description's tick_limits [{low}, {high}] are wider than "
+                    f"the firmware's {firmware.source} [{firmware.low}, {firmware.high}] ({firmware.mode}), and the "
+                    "servo would drop goals outside them without a word: narrow tick_limits in the robot "
+                    "description or widen the firmware's limits (Dynamixel Wizard); nothing was moved"
+                )
+
+    def _shorten_return_delay(self) -> None:
+        """Return Delay Time 0: the factory 500 µs per servo cost 12 ms in every state read of 24 servos."""
+        name = "return_delay_time"
+        slow = {i: row[name] for i, row in self.bus.read_items(self.ids, (name,)).items() if row[name]}
+        if not slow:
+            return
+        self.bus.sync_write(name, dict.fromkeys(slow, 0))
+        kept = [i for i, row in self.bus.read_items(list(slow), (name,)).items() if row[name]]
+        line = (
+            f"Return Delay Time set to 0 on {len(slow) - len(kept)} servo(s) (it was up to {max(slow.values()) * 2} µs)"
+        )
+        if kept:
+            line += f"; servos {kept} refused it (their EEPROM is locked: torque on in 2.0, Lock in 1.0)"
+        self.say(line)
+
+    def _check_pace_and_alarms(self) -> None:
+        """No alarm before the torque is on, and a bus that reads the state within a control period."""
+        durations = []
+        for _ in range(_PACE_READS):
+            began = time.perf_counter()
+            state = self.bus.read_state(self.ids, self.reply_wait)
+            durations.append(time.perf_counter() - began)
+            if state.alarms:
+                raise BusError(f"servo alarm before the torque was switched on: {self._alarm_text(state.alarms)}")
+        fastest = min(durations)
+        if fastest > self.period:
+            raise BusError(
+                f"the bus is too slow for {self.gait.rate:g} Hz: reading the state of the {len(self.ids)} servos "
+                f"takes {fastest * 1000:.0f} ms (the fastest of {_PACE_READS} reads), longer than the "
+                f"{self.period * 1000:.0f} ms control period"
+            )
+
+    def _homing_path(self, start: np.ndarray) -> np.ndarray:
+        """Goal ticks of a straight line in joint space from ``start`` to the stance, the fastest joint at the
+        homing speed, one point per tick."""
+        distance = float(np.max(np.abs(self.stance - start)))
+        steps = max(1, math.ceil(distance / self.homing_speed / self.period))
+        self.say(f"moving to the standing stance in {steps * self.period:.1f} s")
+        path = start + np.linspace(0.0, 1.0, steps + 1)[1:, None] * (self.stance - start)
+        return self.servos.to_ticks(path)  # within limits at both ends, so all along the line: checked anyway
+
+    def _gait(self) -> str:
+        n = len(self.goal_ticks)
+        self.say(f"walking {n} ticks at {self.gait.rate:g} Hz")
+        schedule = _Schedule(self.period, self.late_budget, "while walking")
+        torque_unit = self.robot.servo.stall_torque if self.bus.protocol == 1 else self.robot.servo.torque_constant
+        for tick, ticks in enumerate(self.goal_ticks):
+            if self.stop.requested:
+                return "signal"
+            self.where = f"at tick {tick} of {n} ({tick * self.period:.2f} s into the gait)"
+            t = schedule.wait(tick)
+            self.bus.sync_write("goal_position", dict(zip(self.ids, ticks, strict=True)))
+            self.log.sent(tick, t, self.targets[tick], ticks)
+            if tick % self.read_every == 0:
+                state = self.bus.read_state(self.ids, self.reply_wait)
+                directions = self.servos.directions
+                q = self.servos.to_angles(state.position)
+                self.log.read(tick, q, state.speed * directions, state.load * torque_unit * directions)
+                if state.alarms:
+                    raise BusError(f"servo alarm: {self._alarm_text(state.alarms)}")
+        return "finished"
+
+    def _alarm_text(self, raised: dict[int, list[str]]) -> str:
+        return "; ".join(f"{i} ({self.servos.joint_of(i)}): {', '.join(names)}" for i, names in raised.items())
+
+    def _names(self, ids: list[int]) -> str:
+        listed = ", ".join(f"{i} ({self.servos.joint_of(i)})" for i in ids)
+        return f"servo {listed}" if len(ids) == 1 else f"servos {listed}"
+
+    # --- the way out --------------------------------------------------------------------------------------------
+
+    def finish(self, reason: str) -> HardwareLog:
+        """The servos left safe after the gait finished or a signal stopped it; a state that could not be verified
+        is a fault."""
+        verified, safe = self.leave_safe()
+        log = self.log.result(reason, safe)
+        if not verified:
+            ended = "the gait finished" if reason == "finished" else "the walk was stopped by a signal"
+            raise WalkFault(f"{ended}, but {safe}", log)
+        return log
+
+    def fault(self, exc: BaseException) -> WalkFault:
+        """The servos left safe after ``exc``, and the fault that tells it."""
+        cause = describe_exception(exc)
+        _verified, safe = self.leave_safe()
+        message = f"{cause}; {safe}" if not self.armed else f"{cause}; the walk stopped {self.where}; {safe}"
+        return WalkFault(message, self.log.result(cause, safe))
+
+    def leave_safe(self) -> tuple[bool, str]:
+        """Put the servos in the ``on_exit`` state as far as the bus still carries it, and read Torque Enable back:
+        (whether the state was verified on every servo, what became of them)."""
+        if not self.armed:
+            return True, "nothing was moved"
+        failure: Exception | None = None
+        if self.on_exit == "release":
+            try:
+                self.bus.set_torque(self.ids, False)
+            except Exception as exc:  # the bus is gone: the read-back says what is left
+                failure = exc
+        try:
+            torque = self.bus.torque(self.ids, self.reply_wait)
+        except Exception as exc:  # reported, never raised: the fault comes first
+            return False, self._unreachable(failure or exc, sent=failure is None)
+        return self._verdict(torque)
+
+    def _unreachable(self, exc: Exception, sent: bool) -> str:
+        why = describe_exception(exc)
+        if self.on_exit == "release":
+            if sent:
+                return (
+                    "the release (torque off) was sent but cannot be verified: the bus does not answer "
+                    f"({why}); CUT THE POWER"
+                )
+            return f"could not release the servos: the bus does not answer ({why}); CUT THE POWER"
+        return (
+            f"could not verify that the servos hold their last goals: the bus does not answer ({why}); while "
+            "powered they hold them, out of reach: cut the power to stop them"
+        )
+
+    def _verdict(self, torque: dict[int, bool]) -> tuple[bool, str]:
+        """What the Torque Enable read back says of the on-exit state."""
+        release = self.on_exit == "release"
+        n = len(self.ids)
+        silent = [i for i in self.ids if i not in torque]
+        wrong = [i for i in self.ids if i in torque and torque[i] == release]
+        done = n - len(silent) - len(wrong)
+        verified = f"all {n}" if done == n else f"{done} of {n}"
+        if release:
+            reached = f"servos released (torque off, verified on {verified})"
+        else:
+            reached = f"servos hold their last goals (torque on, verified on {verified})"
+        if done == n:
+            return True, reached
+        problems = []
+        if wrong:
+            problems.append(f"{self._names(wrong)} with the torque {'still on' if release else 'off'}")
+        if silent:
+            problems.append(f"{self._names(silent)} not answering")
+        if release:
+            return False, f"could not release all the servos: {reached}; {'; '.join(problems)}; CUT THE POWER"
+        return False, f"{reached}; {'; '.join(problems)}"
+
+
+class _Schedule:
+    """Tick k is due ``k · period`` after the first; one that cannot leave within ``budget`` s of its moment raises
+    :class:`DeadlineMissed`, naming the period measured over the last second."""
+
+    def __init__(self, period: float, budget: float, where: str) -> None:
+        self.period, self.budget, self.where = period, budget, where
+        self.started = time.perf_counter()
+        self.recent: collections.deque[float] = collections.deque(maxlen=max(1, round(1.0 / period)))
+
+    def wait(self, tick: int) -> float:
+        """Sleep until tick's moment; the time it leaves, s since the first tick."""
+        due = self.started + tick * self.period
+        delay = due - time.perf_counter()
+        if delay > 0:
+            time.sleep(delay)
+        now = time.perf_counter()
+        if now - due > self.budget:
+            raise DeadlineMissed(self._missed(tick, now, now - due))
+        self.recent.append(now)
+        return now - self.started
+
+    def _missed(self, tick: int, now: float, late: float) -> str:
+        ms = 1000.0
+        measured = (now - self.recent[0]) / len(self.recent)
+        return (
+            f"the control loop missed its deadline {self.where}: tick {tick} could leave only {late * ms:.0f} ms "
+            f"after its moment (at most {self.budget * ms:.0f} ms, {self.budget / self.period:.0%} of the "
+            f"{self.period * ms:.0f} ms period); the measured period over the last {len(self.recent)} ticks is "
+            f"{measured * ms:.1f} ms, {measured / self.period - 1:+.0%} against the schedule (a slow bus, or a busy "
+            "controller)"
+        )
 
 
 class _Log:
@@ -205,8 +495,15 @@ class _Log:
     def read(self, tick: int, q: np.ndarray, omega: np.ndarray, tau: np.ndarray) -> None:
         self.q[tick], self.omega[tick], self.tau[tick] = q, omega, tau
 
-    def result(self, reason: str) -> HardwareLog:
+    def result(self, reason: str, safe_state: str) -> HardwareLog:
         n = self.count
         return HardwareLog(
-            self.t[:n], self.q_target[:n], self.goal_ticks[:n], self.q[:n], self.omega[:n], self.tau[:n], reason
+            self.t[:n],
+            self.q_target[:n],
+            self.goal_ticks[:n],
+            self.q[:n],
+            self.omega[:n],
+            self.tau[:n],
+            reason,
+            safe_state,
         )

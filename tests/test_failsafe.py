@@ -1,0 +1,417 @@
+"""The hardware walk fails safe: every fault the emulator can inject, a signal at any moment, the SDK's and our own
+exceptions, a bus that vanishes — each ends in the requested on-exit state, read back over the bus, and is told in
+one line. End to end through ROBOTIS's SDK: against the in-process emulator, and for the command line and the
+vanishing bus against `hexgait hw emulate` in a process of its own."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+
+pytest.importorskip("dynamixel_sdk")
+
+from hexgait.gait import GaitParameters
+from hexgait.hardware.bus import ServoBus
+from hexgait.hardware.emulator import BusEmulator, Faults
+from hexgait.hardware.walker import DeadlineMissed, WalkFault, run_hardware_walk
+
+FAST_HOMING = 4.0  # rad/s: the emulated legs need not be spared
+CALM = 0.5  # s a tick may be late where the deadline is not what is tested: a busy test machine is not a slow bus
+RETRIES = 5  # likewise: a loaded machine answers late now and then
+FAULT_AT = 2.5  # s after the first packet: the start-up checks and homing are over, the gait under way
+GRID = [(protocol, on_exit) for protocol in (1, 2) for on_exit in ("hold", "release")]
+
+
+@pytest.fixture(autouse=True)
+def _prompt_emulator():
+    """The SDK waits for a reply in a busy loop, and the in-process emulator's thread needs the GIL to send it: hand
+    the GIL over every 0.5 ms instead of 5 ms, so that the emulator answers as promptly as servos do."""
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(0.0005)
+    yield
+    sys.setswitchinterval(interval)
+
+
+def _ids(robot):
+    return [i for leg in robot.legs for i in leg.servo_ids]
+
+
+def _torque(device, protocol, ids):
+    """Torque Enable of every servo (servo ID → 0 or 1), read back over the bus through a port of its own."""
+    bus = ServoBus(device, protocol, retries=RETRIES)
+    try:
+        torque = bus.torque(ids, wait=0.5)  # long enough for a bus slowed down on purpose
+    finally:
+        bus.close()
+    assert sorted(torque) == sorted(ids), f"servos {sorted(set(ids) - set(torque))} did not answer"
+    return {i: int(on) for i, on in torque.items()}
+
+
+def _walk(robot, emulator, on_exit, gait=None, **options):
+    bus = ServoBus(emulator.device, emulator.protocol, retries=options.pop("retries", RETRIES))
+    options = {"homing_speed": FAST_HOMING, "late_budget": CALM} | options
+    try:
+        return run_hardware_walk(robot, gait or GaitParameters(), bus, on_exit=on_exit, **options)
+    finally:
+        bus.close()
+
+
+def _wanted(on_exit):
+    return 1 if on_exit == "hold" else 0
+
+
+def _told(on_exit, verified):
+    """The words that tell the user what became of the servos."""
+    if verified:
+        return {
+            "hold": "servos hold their last goals (torque on, verified on all 24)",
+            "release": "servos released (torque off, verified on all 24)",
+        }[on_exit]
+    return {
+        "hold": "could not verify that the servos hold their last goals: the bus does not answer",
+        "release": "the release (torque off) was sent but cannot be verified: the bus does not answer",
+    }[on_exit]
+
+
+# --- faults injected mid-walk: in-process emulator --------------------------------------------------------------
+
+
+@pytest.mark.parametrize(("protocol", "on_exit"), GRID)
+def test_corrupt_replies_stop_the_walk_in_the_requested_state(robot, protocol, on_exit):
+    # every status packet arrives with a bad checksum or CRC, as on a damaged cable; writes still get through
+    with BusEmulator(_ids(robot), protocol, Faults(corrupt_after=FAULT_AT)) as emulator:
+        with pytest.raises(WalkFault) as fault:
+            _walk(robot, emulator, on_exit)
+        message = str(fault.value)
+        assert "reading the servos' state failed 5 times ([TxRxResult] Incorrect status packet!)" in message
+        assert "the walk stopped at tick" in message and _told(on_exit, verified=False) in message
+        assert message.endswith("CUT THE POWER") == (on_exit == "release")
+        assert 0 < len(fault.value.log.t) < 120  # the log until the stop
+        emulator.faults.corrupt_after = None  # the cable mended: what did the servos keep?
+        assert set(_torque(emulator.device, protocol, _ids(robot)).values()) == {_wanted(on_exit)}
+
+
+@pytest.mark.parametrize(("protocol", "on_exit"), [(1, "hold"), (2, "release")])
+def test_a_bus_gone_silent_stops_the_walk_in_the_requested_state(robot, protocol, on_exit):
+    with BusEmulator(_ids(robot), protocol, Faults(silent_after=FAULT_AT)) as emulator:
+        started = time.monotonic()
+        with pytest.raises(WalkFault, match="There is no status packet") as fault:
+            _walk(robot, emulator, on_exit)
+        assert time.monotonic() - started < 30.0  # bounded retries, not a hang
+        assert _told(on_exit, verified=False) in str(fault.value)
+        emulator.faults.silent_after = None
+        assert set(_torque(emulator.device, protocol, _ids(robot)).values()) == {_wanted(on_exit)}
+
+
+@pytest.mark.parametrize(("protocol", "on_exit"), GRID)
+def test_an_overload_during_the_walk_stops_it_in_the_requested_state(robot, protocol, on_exit):
+    with BusEmulator(_ids(robot), protocol, Faults(overload={3: FAULT_AT})) as emulator:
+        with pytest.raises(WalkFault, match=r"^servo alarm: 3 \(LF_tibia\): overload; the walk stopped at tick") as f:
+            _walk(robot, emulator, on_exit)
+        torque = _torque(emulator.device, protocol, _ids(robot))
+    message = str(f.value)
+    if on_exit == "release":
+        assert message.endswith(_told("release", verified=True)) and set(torque.values()) == {0}
+    elif protocol == 1:  # 1.0's Shutdown clears Torque Limit, not Torque Enable
+        assert message.endswith(_told("hold", verified=True)) and set(torque.values()) == {1}
+    else:  # 2.0's Shutdown switched the overloaded servo's torque off: said, not hidden
+        assert message.endswith("(torque on, verified on 23 of 24); servo 3 (LF_tibia) with the torque off")
+        assert torque[3] == 0 and {torque[i] for i in torque if i != 3} == {1}
+
+
+@pytest.mark.parametrize(("protocol", "on_exit"), GRID)
+def test_an_overload_before_the_torque_is_on_is_refused_before_anything_moves(robot, protocol, on_exit):
+    with BusEmulator(_ids(robot), protocol, Faults(overload={3: 0.0})) as emulator:
+        with pytest.raises(
+            WalkFault,
+            match=r"^servo alarm before the torque was switched on: 3 \(LF_tibia\): overload; nothing was moved$",
+        ):
+            _walk(robot, emulator, on_exit)
+        assert emulator.goal_log == []
+        assert set(_torque(emulator.device, protocol, _ids(robot)).values()) == {0}
+
+
+@pytest.mark.parametrize(("protocol", "on_exit"), [(1, "release"), (2, "hold")])
+def test_a_bus_slowing_down_mid_walk_misses_the_deadline_and_stops_the_gait(robot, protocol, on_exit):
+    # 0.5 s into the gait every reply comes 70 ms late: a tick lasts longer than the 50 ms period, and the lateness
+    # grows until it passes the budget (100 ms here, so that a loaded test machine's own hiccups stay below it)
+    with BusEmulator(_ids(robot), protocol) as emulator:
+
+        def progress(line):
+            if line.startswith("walking"):
+                threading.Timer(0.5, lambda: setattr(emulator.faults, "delay", 0.07)).start()
+
+        with pytest.raises(WalkFault) as fault:
+            _walk(robot, emulator, on_exit, progress=progress, late_budget=0.1)
+        assert isinstance(fault.value.__cause__, DeadlineMissed)
+        message = str(fault.value)
+        assert "the control loop missed its deadline while walking: tick" in message
+        assert "(at most 100 ms, 200% of the 50 ms period); the measured period over the last" in message
+        measured = float(message.split(" ticks is ")[1].split(" ms")[0])
+        assert measured > 50.0
+        assert message.endswith(_told(on_exit, verified=True))
+        emulator.faults.delay = 0.0
+        assert set(_torque(emulator.device, protocol, _ids(robot)).values()) == {_wanted(on_exit)}
+
+
+def test_a_bug_of_ours_during_the_walk_is_a_fault_with_the_servos_left_safe(robot, monkeypatch):
+    calls = []
+
+    def broken(self, ids, wait=None):
+        calls.append(1)
+        if len(calls) > 10:
+            return 1 / 0
+        return original(self, ids, wait)
+
+    original = ServoBus.read_state
+    monkeypatch.setattr(ServoBus, "read_state", broken)
+    with BusEmulator(_ids(robot), 1) as emulator:
+        with pytest.raises(
+            WalkFault,
+            match=r"^unexpected error \(a bug in hexgait: please report it\): "
+            r"ZeroDivisionError: division by zero \(tests/test_failsafe.py, line \d+, in broken\); "
+            r"the walk stopped at tick \d+ of 120",
+        ) as fault:
+            _walk(robot, emulator, "release")
+        assert isinstance(fault.value.__cause__, ZeroDivisionError)
+        assert str(fault.value).endswith(_told("release", verified=True))
+        assert set(_torque(emulator.device, 1, _ids(robot)).values()) == {0}
+
+
+@pytest.mark.parametrize("protocol", [1, 2])
+def test_the_sdk_tripping_over_a_short_reply_is_a_corrupt_reply_not_a_crash(robot, protocol, monkeypatch):
+    # dynamixel-sdk indexes a status packet shorter than it expects and raises IndexError (the issue's crash)
+    with BusEmulator(_ids(robot), protocol) as emulator:
+        bus = ServoBus(emulator.device, protocol, retries=3)
+        read_rx = bus.packet.readRx
+        state_length = bus.table.state_block[1]
+
+        def short(port, servo_id, length):
+            if length == state_length and len(emulator.goal_log) > 15:
+                return [][0]
+            return read_rx(port, servo_id, length)
+
+        monkeypatch.setattr(bus.packet, "readRx", short)
+        with pytest.raises(
+            WalkFault,
+            match=r"^reading the servos' state failed 3 times \(\[TxRxResult\] "
+            r"Incorrect status packet!\)",
+        ) as fault:
+            run_hardware_walk(robot, GaitParameters(), bus, on_exit="hold", homing_speed=FAST_HOMING, late_budget=CALM)
+        bus.close()
+        assert str(fault.value).endswith(_told("hold", verified=True))
+        assert set(_torque(emulator.device, protocol, _ids(robot)).values()) == {1}
+
+
+# --- signals: in-process emulator ---------------------------------------------------------------------------------
+
+
+def _interrupt_after(seconds):
+    threading.Timer(seconds, os.kill, (os.getpid(), signal.SIGINT)).start()
+
+
+@pytest.mark.parametrize("on_exit", ["hold", "release"])
+def test_a_signal_in_the_first_50_ms_is_a_clean_stop(robot, on_exit):
+    with BusEmulator(_ids(robot), 1) as emulator:
+        bus = ServoBus(emulator.device, 1, retries=RETRIES)
+        _interrupt_after(0.05)
+        log = run_hardware_walk(robot, GaitParameters(), bus, on_exit=on_exit, late_budget=CALM)  # no exception
+        bus.close()
+        torque = _torque(emulator.device, 1, _ids(robot))
+    assert log.stop_reason == "signal"
+    if log.safe_state == "nothing was moved":  # stopped during the start-up checks, as on most machines
+        assert emulator.goal_log == [] and set(torque.values()) == {0}
+    else:  # a fast machine may have started homing
+        assert log.safe_state == _told(on_exit, verified=True) and set(torque.values()) == {_wanted(on_exit)}
+
+
+@pytest.mark.parametrize(("protocol", "on_exit"), [(1, "hold"), (2, "release")])
+def test_a_signal_mid_walk_is_a_clean_stop_in_the_requested_state(robot, protocol, on_exit):
+    with BusEmulator(_ids(robot), protocol) as emulator:
+        _interrupt_after(FAULT_AT)
+        log = _walk(robot, emulator, on_exit)
+        torque = _torque(emulator.device, protocol, _ids(robot))
+    assert log.stop_reason == "signal" and 0 < len(log.t) < 120
+    assert log.safe_state == _told(on_exit, verified=True) and set(torque.values()) == {_wanted(on_exit)}
+
+
+# --- the command line, the emulator in a process of its own -----------------------------------------------------
+
+
+class Emulator:
+    """`hexgait hw emulate` in its own process; ``device`` is the first line it prints."""
+
+    def __init__(self, *options):
+        self.process = subprocess.Popen(
+            [sys.executable, "-m", "hexgait", "hw", "emulate", *options],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
+            text=True,
+        )
+        self.device = self.process.stdout.readline().strip()
+        assert self.device.startswith("/dev/")
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        if self.process.poll() is None:
+            self.process.send_signal(signal.SIGINT)
+            self.process.wait(timeout=10)
+
+
+def _hw_walk(device, *options):
+    return subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "hexgait",
+            "hw",
+            "walk",
+            "--port",
+            device,
+            "--homing-speed",
+            "4",
+            "--retries",
+            str(RETRIES),
+            *options,
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def _finished(walker, timeout=120):
+    out, err = walker.communicate(timeout=timeout)
+    assert "Traceback" not in out + err, err
+    errors = [line for line in err.splitlines() if line.startswith("error:")]
+    return walker.returncode, out, err, errors
+
+
+def _when_started(walker):
+    """Wait for the walker's first line: its signal handlers are in place and the start-up checks begin."""
+    assert walker.stdout.readline().startswith("checking the 24 servos")
+
+
+@pytest.mark.parametrize(("protocol", "on_exit"), [(1, "release"), (2, "hold")])
+def test_the_bus_vanishing_mid_walk_is_one_error_line_and_the_log_is_kept(tmp_path, protocol, on_exit):
+    # the issue: a 32-line termios.error traceback, no error line, no attempt at the safe state
+    record = tmp_path / "run.npz"
+    with Emulator("--protocol", str(protocol)) as emulator:
+        walker = _hw_walk(
+            emulator.device,
+            "--protocol",
+            str(protocol),
+            "--on-exit",
+            on_exit,
+            "--late-budget",
+            "500",
+            "--record",
+            str(record),
+        )
+        _when_started(walker)
+        time.sleep(3.0)
+        emulator.process.kill()  # the adapter pulled out: the pty is gone
+        emulator.process.wait(timeout=10)
+        status, _out, err, errors = _finished(walker)
+    assert status == 1 and len(errors) == 1, err
+    assert errors[0].startswith("error: the serial port ") and "the walk stopped at tick" in errors[0]
+    if on_exit == "release":  # nothing can be verified: the emulator is gone, and the user is told to cut the power
+        assert "could not release the servos: the bus does not answer" in errors[0] and "CUT THE POWER" in errors[0]
+    else:
+        assert "could not verify that the servos hold their last goals: the bus does not answer" in errors[0]
+    assert errors[0].endswith(f"what was sent and read until the stop is in {record}")
+    log = np.load(record)
+    assert 0 < len(log["t"]) < 120 and log["q"].shape[1] == 24
+    assert json.loads(str(log["meta"]))["stop_reason"].startswith("the serial port ")
+
+
+@pytest.mark.parametrize("delay", ["30", "60"])
+def test_a_slow_bus_at_start_up_is_a_machine_fault_and_nothing_moves(delay):
+    # the issue: --delay-ms 30 crashed with an IndexError from inside the SDK, all torques left on
+    with Emulator("--delay-ms", delay) as emulator:
+        status, _out, err, errors = _finished(_hw_walk(emulator.device, "--on-exit", "release"))
+        torque = _torque(emulator.device, 1, list(range(1, 25)))
+    assert status == 1 and len(errors) == 1, err
+    assert "the servos answer too late" in errors[0] or "the bus is too slow" in errors[0], errors[0]
+    assert errors[0].endswith("nothing was moved") and set(torque.values()) == {0}
+
+
+@pytest.mark.parametrize("on_exit", ["hold", "release"])
+def test_an_overload_before_torque_on_is_refused_from_the_command_line(on_exit):
+    with Emulator("--overload", "3@0") as emulator:
+        status, _out, err, errors = _finished(_hw_walk(emulator.device, "--on-exit", on_exit))
+        torque = _torque(emulator.device, 1, list(range(1, 25)))
+    assert status == 1 and errors == [
+        "error: servo alarm before the torque was switched on: 3 (LF_tibia): overload; nothing was moved"
+    ], err
+    assert set(torque.values()) == {0}
+
+
+def test_corrupt_replies_mid_walk_are_one_error_line_from_the_command_line(tmp_path):
+    with Emulator("--protocol", "2", "--corrupt-after", "4") as emulator:
+        walker = _hw_walk(
+            emulator.device,
+            "--protocol",
+            "2",
+            "--on-exit",
+            "release",
+            "--late-budget",
+            "500",
+            "--record",
+            str(tmp_path / "run.npz"),
+        )
+        status, _out, err, errors = _finished(walker)
+    assert status == 1 and len(errors) == 1, err
+    assert "Incorrect status packet" in errors[0] and _told("release", verified=False) in errors[0]
+    assert (tmp_path / "run.npz").exists()
+
+
+def test_ctrl_c_50_ms_into_the_start_up_is_a_clean_stop():
+    with Emulator() as emulator:
+        walker = _hw_walk(emulator.device, "--on-exit", "release")
+        _when_started(walker)
+        time.sleep(0.05)
+        walker.send_signal(signal.SIGINT)
+        status, out, err, errors = _finished(walker, timeout=60)
+        torque = _torque(emulator.device, 1, list(range(1, 25)))
+    assert status == 0 and errors == [], err
+    assert (
+        "stopped: signal; nothing was moved" in out or "stopped: signal; servos released (torque off, verified" in out
+    )
+    assert set(torque.values()) == {0}
+
+
+@pytest.mark.parametrize(("protocol", "on_exit"), [(1, "hold"), (2, "release")])
+def test_ctrl_c_mid_walk_is_a_clean_stop_from_the_command_line(tmp_path, protocol, on_exit):
+    with Emulator("--protocol", str(protocol)) as emulator:
+        walker = _hw_walk(
+            emulator.device,
+            "--protocol",
+            str(protocol),
+            "--on-exit",
+            on_exit,
+            "--cycles",
+            "3",
+            "--late-budget",
+            "500",
+            "--record",
+            str(tmp_path / "hw.npz"),
+        )
+        _when_started(walker)
+        time.sleep(3.0)
+        walker.send_signal(signal.SIGINT)
+        status, out, err, errors = _finished(walker, timeout=60)
+        torque = _torque(emulator.device, protocol, list(range(1, 25)))
+    assert status == 0 and errors == [], err
+    assert f"stopped: signal; {_told(on_exit, verified=True)}" in out
+    assert set(torque.values()) == {_wanted(on_exit)}
+    log = np.load(tmp_path / "hw.npz")
+    assert 0 < len(log["t"]) < 360 and log["q"].shape[1] == 24
