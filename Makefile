@@ -48,6 +48,7 @@ test: venv $(BIN)/.test
 lint: venv $(BIN)/.test
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/mypy
 
 bench: venv $(BIN)/.demo
 	$(BIN)/python benchmarks/ik_throughput.py

@@ -239,9 +239,6 @@ TABLES = {1: MX106_P1, 2: MX106_P2}
 P1_OVERLOAD, P1_OVERHEAT, P1_VOLTAGE = 0x20, 0x04, 0x01
 P2_ALERT = 0x80
 P2_OVERLOAD, P2_OVERHEAT, P2_VOLTAGE = 0x20, 0x04, 0x01
-SPEED_UNIT_P1 = 0.114 * 2 * 3.141592653589793 / 60  # rad/s per unit of Present Speed
-SPEED_UNIT_P2 = 0.229 * 2 * 3.141592653589793 / 60  # rad/s per unit of Present Velocity
-CURRENT_UNIT_P2 = 0.00336  # A per unit of Present Current
 
 
 def alarms(protocol: int, bits: int) -> list[str]:

@@ -51,6 +51,7 @@ import tty
 from collections.abc import Callable, Collection, Iterable
 from dataclasses import dataclass, field
 
+from hexgait import mx106
 from hexgait.errors import HexgaitError
 from hexgait.hardware.control_table import (
     P1_OVERHEAT,
@@ -86,7 +87,7 @@ from hexgait.hardware.protocol import (
     encode,
 )
 
-MAX_SPEED_TICKS = 45.0 / 60.0 * 4096  # ticks/s at 45 rpm, the no-load speed at 12 V
+MAX_SPEED_TICKS = mx106.ticks_per_second(45.0)  # ticks/s at 45 rpm, the no-load speed at 12 V
 _RESYNC_SILENCE = 0.05  # s without a byte after which an incomplete packet is given up
 _RETURN_DELAY_UNIT = 2e-6  # s per unit of Return Delay Time
 _READS = (READ, SYNC_READ, BULK_READ)  # answered from Status Return Level 1
@@ -355,11 +356,11 @@ class EmulatedServo:
     def _speed_limit(self) -> float:
         """Ticks/s: 45 rpm, or the Moving Speed (0.114 rpm) / velocity-based Profile Velocity (0.229 rpm) if lower."""
         if self.table.protocol == 1:
-            units, rpm_per_unit = self.get("moving_speed"), 0.114
+            units, rpm_per_unit = self.get("moving_speed"), mx106.SPEED_UNIT_P1_RPM
         else:
             time_based = self.get("drive_mode") & 0x04
-            units, rpm_per_unit = (0 if time_based else self.get("profile_velocity")), 0.229
-        limit = units * rpm_per_unit / 60.0 * 4096
+            units, rpm_per_unit = (0 if time_based else self.get("profile_velocity")), mx106.SPEED_UNIT_P2_RPM
+        limit = mx106.ticks_per_second(units * rpm_per_unit)
         return min(MAX_SPEED_TICKS, limit) if units else MAX_SPEED_TICKS
 
     def _report(self, speed: float, now: float) -> None:
@@ -368,11 +369,11 @@ class EmulatedServo:
         self.set("present_position", position)
         self.set("realtime_tick", int((now - self._started) * 1000) % 32768)
         if self.table.protocol == 1:
-            units = min(1023, round(abs(speed) / (0.114 / 60 * 4096)))
+            units = min(1023, round(abs(speed) / mx106.ticks_per_second(mx106.SPEED_UNIT_P1_RPM)))
             self.set("present_speed", units | (1024 if speed < 0 else 0))  # bit 10: clockwise
             self.set("moving", int(position != self.get("goal_position")))
             return
-        velocity = round(speed / (0.229 / 60 * 4096))
+        velocity = round(speed / mx106.ticks_per_second(mx106.SPEED_UNIT_P2_RPM))
         self.set("present_velocity", velocity)
         self.set("velocity_trajectory", velocity)
         stepped = self.get("profile_velocity") == 0  # no profile: the trajectory jumps to the goal
@@ -617,7 +618,7 @@ class BusEmulator:
             return self.errors.range, b""
         if servo.get("moving"):
             return P2_RESULT_FAIL, b""
-        servo.position %= 4096
+        servo.position %= mx106.TICKS_PER_TURN
         servo.update()
         return 0, b""
 

@@ -1,17 +1,15 @@
-"""Joint angles ↔ servo ticks, from the robot description: ticks = zero + direction · q · 4096 / 2π."""
+"""Joint angles ↔ servo ticks, from the robot description: ticks = zero + direction · q · 4096 / 2π
+(:data:`hexgait.mx106.TICKS_PER_RAD`)."""
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from hexgait.description import JOINTS, RobotDescription
 from hexgait.errors import HexgaitError
-
-TICKS_PER_TURN = 4096
-TICKS_PER_RAD = TICKS_PER_TURN / (2 * math.pi)
+from hexgait.mx106 import TICKS_PER_RAD
 
 
 class TargetRefused(HexgaitError):  # noqa: N818 - it is a refusal, not a failure
