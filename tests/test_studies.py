@@ -7,6 +7,7 @@ import sqlite3
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -176,3 +177,51 @@ def test_optimize_searches_stores_and_continues(tmp_path):
     assert len(load_results(db)) >= 4  # the walks tried are rows of the same file
     with pytest.raises(HexgaitError, match="body_height is searched; it cannot also be fixed"):
         optimize(db, 1, {"body_height": 0.1})
+
+
+def _children(pid):
+    kids = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid and fields[0] != "Z":
+                kids.append(int(entry.name))
+    return kids
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc to find the pool's workers")
+def test_sigkill_of_a_sweep_leaves_no_pool_worker_running(tmp_path):
+    args = [
+        sys.executable,
+        "-m",
+        "hexgait",
+        "sweep",
+        "--db",
+        str(tmp_path / "r.sqlite"),
+        "--workers",
+        "2",
+        "--servo",
+        "mx106",
+        "--duration",
+        "30",
+        "--param",
+        "step_height=0.02:0.05:10",
+    ]
+    sweep = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.monotonic() + 60
+    while len(_children(sweep.pid)) < 2 and time.monotonic() < deadline:
+        time.sleep(0.1)
+    workers = _children(sweep.pid)
+    assert len(workers) >= 2, "the pool did not start"
+    os.kill(sweep.pid, signal.SIGKILL)  # the main process alone: it cannot stop its workers
+    sweep.wait()
+    deadline = time.monotonic() + 30
+    while any(Path(f"/proc/{w}").exists() for w in workers) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    alive = [w for w in workers if Path(f"/proc/{w}").exists()]
+    for worker in alive:
+        os.kill(worker, signal.SIGKILL)
+    assert not alive

@@ -9,9 +9,15 @@ deterministic simulation, and only the wall-time columns differ.
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import hashlib
 import json
 import os
+import signal
+import socket
+import sys
+import threading
 import time
 import traceback
 from collections.abc import Iterator, Sequence
@@ -34,6 +40,8 @@ from hexgait.walk import simulate_walk
 
 BACKENDS = ("local", "ray")
 _WORKER_RETRIES = 2  # times a point is resubmitted after the process running it died
+_CONNECT_TIMEOUT = 10.0  # s to reach a Ray cluster's address
+_PR_SET_PDEATHSIG = 1  # Linux prctl option: the signal a process gets when its parent dies
 
 
 @dataclass(frozen=True)
@@ -166,7 +174,9 @@ def _run_local(points: Sequence[Point], workers: int, address: str | None) -> It
     pending = list(points)
     tries: dict[str, int] = {}
     while pending:
-        with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
+        with ProcessPoolExecutor(
+            max_workers=workers, mp_context=get_context("spawn"), initializer=_die_with_parent, initargs=(os.getpid(),)
+        ) as pool:
             futures = {pool.submit(run_point, p): p for p in pending}
             pending = []
             try:
@@ -183,6 +193,51 @@ def _run_local(points: Sequence[Point], workers: int, address: str | None) -> It
                         yield _worker_died(unfinished)
                     else:
                         pending.append(unfinished)
+
+
+def _die_with_parent(parent: int) -> None:
+    """In a pool worker: end when the sweep's process ends, even by SIGKILL, which gives it no chance to stop its
+    workers. Linux delivers a signal to the worker when its parent dies (prctl PR_SET_PDEATHSIG); elsewhere a thread
+    watches the parent."""
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(OSError, AttributeError):
+            ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+            if os.getppid() == parent:  # else the parent died before the request took effect
+                return
+            os._exit(1)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="hexgait-parent-watch", daemon=True).start()
+
+
+def _check_reachable(address: str) -> None:
+    """Refuse, within seconds, a Ray address nothing listens on: Ray itself retries for minutes."""
+    host, sep, port = address.rpartition(":")
+    if not sep or not port.isdigit():
+        raise HexgaitError(f"--address {address!r}: need HOST:PORT, e.g. 10.0.0.5:6379")
+    try:
+        with socket.create_connection((host, int(port)), timeout=_CONNECT_TIMEOUT):
+            pass
+    except OSError as exc:
+        raise HexgaitError(f"cannot reach the Ray cluster at {address!r}: {exc}") from None
+
+
+@contextlib.contextmanager
+def _stdout_to_stderr() -> Iterator[None]:
+    """Standard output goes to standard error, at the level of file descriptors, for as long as the block runs."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    os.dup2(2, 1)
+    try:
+        yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)
 
 
 def _worker_died(point: Point) -> dict[str, Any]:
@@ -206,6 +261,13 @@ def _run_ray(points: Sequence[Point], workers: int, address: str | None) -> Iter
         import ray
     except ImportError:
         raise HexgaitError("the ray backend needs Ray: pip install 'hexgait[cluster]'") from None
+    if address is not None:
+        _check_reachable(address)
+    with _stdout_to_stderr():  # Ray prints to standard output (a lost node, say); that is for --json alone
+        yield from _ray_rows(ray, points, workers, address)
+
+
+def _ray_rows(ray: Any, points: Sequence[Point], workers: int, address: str | None) -> Iterator[dict[str, Any]]:
     started_here = not ray.is_initialized()
     if started_here:
         options: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False, "logging_level": "ERROR"}
