@@ -49,3 +49,23 @@ def test_a_hardware_walk_sends_the_recorded_goal_ticks(robot, name):
     q = np.array([generator.step().q.ravel() for _ in range(gait.ticks_per_cycle)])
     ticks = ServoMap.from_robot(robot).to_ticks(q).astype(np.int64)
     assert _sha256(ticks) == RECORDED["hardware_goal_ticks_sha256"][name]
+
+
+REPRODUCTION = Path(__file__).parents[1] / "docs" / "reproduction"
+COMMITTED_ROWS = [("body-height.csv", 0), ("body-height.csv", 1), ("foot-radius.csv", 5), ("slope.csv", 3)]
+
+
+@pytest.mark.parametrize(("table", "row"), COMMITTED_ROWS)
+def test_the_committed_reproduction_tables_are_what_the_code_computes(robot, table, row):
+    """A row of the committed report's tables, walked again from its own parameters, gives its own metrics."""
+    import pandas as pd
+
+    from hexgait.parameters import PARAMETERS
+
+    committed = pd.read_csv(REPRODUCTION / table).iloc[row].to_dict()
+    params = {k: v for k, v in committed.items() if k in PARAMETERS and not pd.isna(v) and k != "cycles"}
+    if "slope_deg" in params or "rough_height" in params:
+        del params["terrain"]  # the shorthand stands for it
+    walk = simulate_walk(robot, walk_settings(params))
+    for metric in ("sum_rms_power_w", "energy_j", "electrical_energy_j", "distance_m", "max_slip_m"):
+        assert walk.metrics.as_dict()[metric] == pytest.approx(committed[metric], rel=1e-9, abs=1e-12), metric

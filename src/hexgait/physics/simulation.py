@@ -233,9 +233,9 @@ def place_standing(scene: Scene, data: mujoco.MjData, stance: Command, heading: 
     """Put the robot in ``stance``, the feet just above the ground, the body level on the terrain's mean surface."""
     terrain = scene.terrain
     rotation = start_orientation(terrain, heading)
-    body_height = -float(np.mean(stance.feet_body[:, 2]))
     if terrain.heights is None:
-        position = terrain.normal * (body_height + _CLEARANCE)
+        lowest = -float(np.min(stance.feet_body[:, 2]))  # the body above its lowest foot
+        position = terrain.normal * (lowest + _CLEARANCE)
     else:
         # Lift the body until every home foot is above the highest grid corner around it.
         feet = (rotation @ stance.feet_body.T).T
