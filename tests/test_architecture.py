@@ -8,7 +8,7 @@ or above):
  2. kinematics                       — frames, IK, FK
  3. gait, terrain, servos, urdf      — what the legs are told, the ground, the servo laws, the URDF export
  4. controllers                      — the controller seam
- 5. settings, recording              — a walk's settings; the time series every producer writes
+ 5. settings, recording, run_statistics — a walk's settings; the time series every producer writes; its cost
  6. parameters                       — the parameter registry
  7. scenario                         — named parameters ↔ settings
  8. physics, hardware                — the two drivers of a controller: MuJoCo, the servo bus
@@ -43,6 +43,7 @@ LAYERS = {
     "controllers": 4,
     "settings": 5,
     "recording": 5,
+    "run_statistics": 5,
     "parameters": 6,
     "scenario": 7,
     "physics": 8,
@@ -138,7 +139,14 @@ def test_the_hardware_the_scenario_and_the_kinematics_import_without_mujoco():
 
 @pytest.mark.parametrize(
     "module",
-    ["hexgait.hardware.walker", "hexgait.hardware.emulator", "hexgait.metrics", "hexgait.recording", "hexgait.urdf"],
+    [
+        "hexgait.hardware.walker",
+        "hexgait.hardware.emulator",
+        "hexgait.metrics",
+        "hexgait.recording",
+        "hexgait.urdf",
+        "hexgait.cli",  # the command line loads the physics only for a command that needs it
+    ],
 )
 def test_these_load_without_mujoco_too(module):
     code = f"import sys, {module}; assert 'mujoco' not in sys.modules"

@@ -11,8 +11,9 @@ from hexgait.controllers.base import Controller
 from hexgait.description import RobotDescription
 from hexgait.metrics import Metrics, compute_metrics
 from hexgait.physics.model import Scene
-from hexgait.physics.simulation import RunStatistics, simulate
+from hexgait.physics.simulation import simulate
 from hexgait.recording import Recording
+from hexgait.run_statistics import RunStatistics
 from hexgait.settings import WalkSettings
 
 

@@ -7,7 +7,7 @@ import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from hexgait.cli.arguments import add_json_option, add_robot_option
 from hexgait.cli.gait import add_gait_options, gait_options
@@ -18,7 +18,9 @@ from hexgait.description import load_robot
 from hexgait.errors import HexgaitError
 from hexgait.gait import GaitParameters
 from hexgait.scenario import effective_parameters, walk_settings
-from hexgait.walk import WalkResult
+
+if TYPE_CHECKING:
+    from hexgait.walk import WalkResult
 
 
 def register(commands: argparse._SubParsersAction) -> None:

@@ -35,6 +35,7 @@ from hexgait.errors import HexgaitError
 from hexgait.physics.model import Scene, build_scene
 from hexgait.physics.sensing import observation, recording
 from hexgait.recording import Recording
+from hexgait.run_statistics import RunStatistics
 from hexgait.settings import WalkSettings
 from hexgait.terrain import Terrain
 
@@ -45,29 +46,6 @@ _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
 class DivergenceError(HexgaitError):
     """The physics blew up (NaN, exploding speeds or an unstable integration): no results exist."""
-
-
-@dataclass(frozen=True)
-class RunStatistics:
-    """What the run cost: simulated time and physics steps (settling and warm-up included), and wall-clock time.
-    These measure the computer as much as the robot; they are not metrics."""
-
-    sim_time_s: float
-    physics_steps: int
-    wall_time_s: float
-
-    @property
-    def real_time_factor(self) -> float:
-        """Simulated seconds per wall-clock second."""
-        return self.sim_time_s / self.wall_time_s if self.wall_time_s > 0 else math.inf
-
-    def as_dict(self) -> dict[str, float]:
-        return {
-            "sim_time_s": self.sim_time_s,
-            "physics_steps": self.physics_steps,
-            "wall_time_s": self.wall_time_s,
-            "real_time_factor": self.real_time_factor,
-        }
 
 
 @dataclass(frozen=True, eq=False)

@@ -28,6 +28,10 @@ _GL_HELP = (
 
 def check_offscreen_gl() -> None:
     """Fail now, with what to install, if MuJoCo cannot open an off-screen GL context."""
+    from hexgait.physics import GL_MISSING
+
+    if GL_MISSING is not None:
+        raise HexgaitError(f"cannot render: {GL_MISSING}; {_GL_HELP}")
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")

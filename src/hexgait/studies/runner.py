@@ -36,7 +36,6 @@ from hexgait.fingerprint import source_fingerprint
 from hexgait.scenario import effective_parameters, walk_settings
 from hexgait.studies.progress import Progress
 from hexgait.studies.store import ResultsStore
-from hexgait.walk import simulate_walk
 
 BACKENDS = ("local", "ray")
 _WORKER_RETRIES = 2  # times a point is resubmitted after the process running it died
@@ -72,6 +71,8 @@ def run_point(point: Point) -> dict[str, Any]:
     started = time.perf_counter()
     row: dict[str, Any] = {"key": point.key, "hexgait_version": __version__, "source_fingerprint": source_fingerprint()}
     try:
+        from hexgait.walk import simulate_walk  # the physics: in the worker, not where sweeps are only planned
+
         robot = _robot(point.robot)
         row["robot"] = robot.name
         row.update(effective_parameters(point.params))
@@ -198,7 +199,8 @@ def _run_local(points: Sequence[Point], workers: int, address: str | None) -> It
 def _die_with_parent(parent: int) -> None:
     """In a pool worker: end when the sweep's process ends, even by SIGKILL, which gives it no chance to stop its
     workers. Linux delivers a signal to the worker when its parent dies (prctl PR_SET_PDEATHSIG); elsewhere a thread
-    watches the parent."""
+    watches the parent. A Ctrl-C reaches the whole process group: the sweep's process handles it, not the workers."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     if sys.platform.startswith("linux"):
         with contextlib.suppress(OSError, AttributeError):
             ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)

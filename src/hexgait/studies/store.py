@@ -15,7 +15,7 @@ from typing import Any
 from hexgait.errors import HexgaitError
 from hexgait.metrics import Metrics
 from hexgait.parameters import PARAMETERS
-from hexgait.physics.simulation import RunStatistics
+from hexgait.run_statistics import RunStatistics
 
 _FIXED_COLUMNS = {
     "key": "TEXT PRIMARY KEY",

@@ -5,7 +5,6 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, ClassVar
 
-from hexgait.plots.studies import plot_power_curves
 from hexgait.studies.paper import STEP_HEIGHTS
 from hexgait.studies.study import Claim, Row, Study, failures, power_curves
 
@@ -39,6 +38,8 @@ class BodyHeight(Study):
         return {"optimal_body_height_m": optimum, "power_w": curves, "failed": failures(rows)}
 
     def plot(self, rows: list[Row], findings: dict[str, Any], path: Path) -> None:
+        from hexgait.plots.studies import plot_power_curves  # matplotlib only when a figure is drawn
+
         plot_power_curves(
             findings["power_w"], "body height (mm)", path, "Sum of RMS motor powers vs body height (Fig. 8)"
         )

@@ -6,7 +6,6 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, ClassVar
 
-from hexgait.plots.studies import plot_power_curves
 from hexgait.studies.paper import STEP_HEIGHTS
 from hexgait.studies.paper.body_height import power_table
 from hexgait.studies.study import Claim, Row, Study, failures, power_curves
@@ -46,6 +45,8 @@ class FootRadius(Study):
         }
 
     def plot(self, rows: list[Row], findings: dict[str, Any], path: Path) -> None:
+        from hexgait.plots.studies import plot_power_curves  # matplotlib only when a figure is drawn
+
         plot_power_curves(
             findings["power_w"],
             "foot circle radius (mm)",

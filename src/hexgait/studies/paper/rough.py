@@ -13,7 +13,6 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from hexgait.plots.studies import plot_rough
 from hexgait.studies.statistics import SIGNIFICANCE, mean_interval, more_often, wilson_interval
 from hexgait.studies.study import Claim, Row, Study, ok_rows
 
@@ -78,6 +77,8 @@ class Rough(Study):
         return {"by_height_m": {h: summarise(g) for h, g in sorted(groups.items())}}
 
     def plot(self, rows: list[Row], findings: dict[str, Any], path: Path) -> None:
+        from hexgait.plots.studies import plot_rough  # matplotlib only when a figure is drawn
+
         plot_rough(findings["by_height_m"], path)
 
     def claims(self, findings: dict[str, Any], relative_error: float) -> list[Claim]:

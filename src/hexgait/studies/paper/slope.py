@@ -8,7 +8,6 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from hexgait.plots.studies import plot_slope
 from hexgait.studies.statistics import SIGNIFICANCE, increasing_trend
 from hexgait.studies.study import Claim, Row, Runner, Study, failures, ok_rows
 
@@ -77,6 +76,8 @@ class Slope(Study):
         }
 
     def plot(self, rows: list[Row], findings: dict[str, Any], path: Path) -> None:
+        from hexgait.plots.studies import plot_slope  # matplotlib only when a figure is drawn
+
         ok = sorted(ok_rows(rows), key=lambda r: r["slope_deg"])
         plot_slope([(r["slope_deg"], r["sum_rms_power_w"], outcome(r)) for r in ok], path)
 
