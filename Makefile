@@ -31,11 +31,13 @@ $(BIN)/.test: pyproject.toml | venv
 
 # The main job: the paper's walk (wave gait, 10 mm/s, one 6 s cycle) in MuJoCo, its metrics, and its figures.
 demo: venv $(BIN)/.demo
+	mkdir -p $(OUT)
 	$(BIN)/hexgait walk --plot $(OUT)/walk.png
 	$(BIN)/hexgait gait --cycles 2 --plot $(OUT)/gait.png
 
 # The same walk as a video (needs an off-screen GL: apt-get install libegl1 libgl1-mesa-dri).
 video: venv $(BIN)/.demo
+	mkdir -p $(OUT)
 	$(BIN)/hexgait walk --video $(OUT)/walk.mp4
 
 # The paper's four studies and REPORT.md against its claims (a few minutes on two cores; --quick: about one).

@@ -34,13 +34,15 @@ A stability scan runs each candidate on flat at the ``--coarse-steps`` above its
 The default proposed per candidate is its coarsest step whose criterion metrics, and those of every finer step,
 are within 2 % of a converged reference on flat, slope:20 and slope:35, and whose creep is below 1 mm; across
 candidates, the fastest of those (timed after the study, one walk at a time, interleaved, best of
-``--timing-repeats``, together with today's default for the ratio; the choice goes by this process's CPU time,
-which another job on a shared machine disturbs far less than the wall time, and both are reported).
+``--timing-repeats``, together with the first release's default for the ratio; the choice goes by this process's
+CPU time, which another job on a shared machine disturbs far less than the wall time, and both are reported).
 ``--start-ensemble`` adds a second verdict, in which the terrains it shows to be ill-conditioned are left to
 ensembles (like rough ground) instead of single-walk convergence.
 
-The library is not changed: formulations are tried by wrapping ``hexgait.simulation.build_scene`` (and, for steps
-below the 10 µs it accepts, setting the step after compiling).
+Formulations are tried by wrapping ``hexgait.physics.simulation.build_scene`` (and, for steps below the 10 µs it
+accepts, setting the step after compiling). ``first-release`` below is the first release's formulation
+(implicitfast with 3 noslip iterations at 0.25 ms / 2 ms); the library's default now is ``rk4+impratio100`` at
+1.25 ms for ``coppeliasim`` and ``implicitfast+impratio100`` at 2.5 ms for ``mx106`` (docs/physics.md).
 """
 
 from __future__ import annotations
@@ -62,10 +64,13 @@ import mujoco
 import numpy as np
 
 import hexgait
-import hexgait.simulation as simulation
+import hexgait.physics.simulation as simulation
 from hexgait.errors import HexgaitError
+from hexgait.physics.simulation import DivergenceError
 from hexgait.scenario import walk_settings
-from hexgait.simulation import DEFAULT_TIMESTEPS, DivergenceError
+from hexgait.walk import WalkResult, simulate_walk
+
+FIRST_RELEASE_STEPS = {"coppeliasim": 0.00025, "mx106": 0.002}  # s: the first release's default steps
 
 _BUILD_SCENE = simulation.build_scene  # the library's, before any wrapping
 _MIN_LIBRARY_STEP = 1e-5  # s: the smallest step build_scene accepts
@@ -79,8 +84,8 @@ class Candidate:
     """A physics formulation: ``MjModel.opt`` fields set after compiling, and the coarsest step to try per servo.
 
     ``opt`` uses names: integrator euler|rk4|implicit|implicitfast, cone pyramidal|elliptic, solver pgs|cg|newton;
-    any other field is set as given. Fields not named keep ``build_scene``'s values (implicitfast, elliptic cones,
-    noslip_iterations 3, impratio 1, Newton, tolerance 1e-8, 100 iterations).
+    any other field is set as given. Fields not named keep ``build_scene``'s values (the servo law's integrator,
+    elliptic cones, no noslip pass, impratio 100, Newton, tolerance 1e-8, 100 iterations).
     """
 
     opt: dict[str, Any]
@@ -93,7 +98,7 @@ CANDIDATES: dict[str, Candidate] = {
     "implicitfast+noslip3": Candidate(
         {"integrator": "implicitfast", "noslip_iterations": 3, "impratio": 1.0},
         {"coppeliasim": 0.00025, "mx106": 0.002},
-        "today's default",
+        "the first release's default",
     ),
     "implicitfast+noslip50": Candidate(
         {"integrator": "implicitfast", "noslip_iterations": 50, "noslip_tolerance": 1e-10, "impratio": 1.0},
@@ -136,7 +141,7 @@ CANDIDATES: dict[str, Candidate] = {
         "solver converged harder",
     ),
 }
-TODAY = "implicitfast+noslip3"
+TODAY = "implicitfast+noslip3"  # the first release's formulation: the baseline of every speed ratio
 DEFAULT_CANDIDATES = "implicitfast+noslip3,implicitfast+impratio100,euler+impratio100,rk4+impratio100"
 DEFAULT_SCREENED = "implicitfast+noslip50,rk4+impratio10,rk4+impratio1000"  # flat and creep only, for cost
 DEFAULT_ROUGH = "implicitfast+noslip3,rk4+impratio100"
@@ -227,12 +232,13 @@ def run_job(job: Job) -> dict[str, Any]:
     simulation.build_scene = build
     # the start-height ensemble: the library reads its start clearance from this module constant at each walk
     simulation._CLEARANCE = _CLEARANCE if job.clearance is None else job.clearance
-    params: dict[str, Any] = {"servo": job.servo, "timestep": job.timestep}
+    params: dict[str, Any] = {"servo": job.servo, "timestep": max(job.timestep, _MIN_LIBRARY_STEP)}
     params.update(CREEP_PARAMS if job.kind == "creep" else {"terrain": job.terrain})
+    settings = dataclasses.replace(walk_settings(params, accuracy_checked=False), timestep=job.timestep)
     out: dict[str, Any] = {"job": job.__dict__, "key": job.key}
     started, cpu = time.perf_counter(), time.process_time()
     try:
-        result = simulation.simulate_walk(robot, walk_settings(params))
+        result = simulate_walk(robot, settings)
     except DivergenceError as exc:
         out.update(status="diverged", error=str(exc), walk_wall_s=time.perf_counter() - started)
         return out
@@ -241,7 +247,7 @@ def run_job(job: Job) -> dict[str, Any]:
         return out
     out["walk_wall_s"] = time.perf_counter() - started
     out["walk_cpu_s"] = time.process_time() - cpu  # this process only: robust to other load on the machine
-    m = result.metrics.as_dict()
+    m = {**result.metrics.as_dict(), **result.statistics.as_dict()}
     out["status"] = "ok"
     out["metrics"] = {name: m[name] for name in (*REPORTED, *EXTRA)}
     if job.kind == "creep":
@@ -249,7 +255,7 @@ def run_job(job: Job) -> dict[str, Any]:
     return out
 
 
-def _creep(result: simulation.WalkResult) -> dict[str, float]:
+def _creep(result: WalkResult) -> dict[str, float]:
     """Drift in the slope plane over the measured window (after settling): feet tips and body, m."""
     rec = result.recording
     normal = result.scene.terrain.normal
@@ -632,7 +638,7 @@ class Out:
 
 def report(study: Study, out: Out, timings: dict[tuple[str, float], dict[str, float]]) -> dict[str, Any]:
     servo = study.servo
-    today_dt = DEFAULT_TIMESTEPS[servo]
+    today_dt = FIRST_RELEASE_STEPS[servo]
     base = timings.get((TODAY, today_dt), {}).get("flat")
     base_cpu = timings.get((TODAY, today_dt), {}).get("flat cpu")
     summary: dict[str, Any] = {"servo": servo, "candidates": {}}
@@ -780,7 +786,7 @@ def report(study: Study, out: Out, timings: dict[tuple[str, float], dict[str, fl
         entry["wall_flat_s"] = timings.get((name, shown), {}).get("flat")
         entry["cpu_flat_s"] = timings.get((name, shown), {}).get("flat cpu")
         summary["candidates"][name] = entry
-    header = ["candidate", "step ms", "terrain", *SHORT.values(), "creep mm", "speed vs today", "verdict"]
+    header = ["candidate", "step ms", "terrain", *SHORT.values(), "creep mm", "speed vs first release", "verdict"]
     title = (
         f"{servo} · candidates at their coarsest passing step, else their coarsest step (error against the "
         f"candidate's own reference; speed: flat walk wall time of {TODAY} at {today_dt * 1000:g} ms over this one; "
@@ -799,7 +805,7 @@ def report(study: Study, out: Out, timings: dict[tuple[str, float], dict[str, fl
         for (name, dt), t in timings.items()
     ]
     title = f"{servo} · wall (CPU) time per walk (7 s simulated), one at a time, interleaved, best of the repeats"
-    out.table(["candidate", "step ms", "flat s", "slope:20 s", "flat speed vs today"], rows, title)
+    out.table(["candidate", "step ms", "flat s", "slope:20 s", "flat speed vs first release"], rows, title)
 
     for exempt in (False, True):
         if exempt and not study.start_ensemble:
@@ -816,7 +822,7 @@ def report(study: Study, out: Out, timings: dict[tuple[str, float], dict[str, fl
             }
             print(
                 f"\nCHOSEN for {servo} ({rule}): {best} at {passing[best] * 1000:g} ms, {speed(best, passing[best])} "
-                f"as fast as today's default; MjModel.opt: {CANDIDATES[best].opt}"
+                f"as fast as the first release's default; MjModel.opt: {CANDIDATES[best].opt}"
             )
         else:
             print(f"\nno candidate meets every criterion for {servo} ({rule})")
@@ -903,7 +909,7 @@ def main() -> None:
     summaries = []
     for study in studies:
         study.results = {k: r for k, r in results.items() if r["job"]["servo"] == study.servo}
-        picks = [(TODAY, DEFAULT_TIMESTEPS[study.servo])]
+        picks = [(TODAY, FIRST_RELEASE_STEPS[study.servo])]
         for name in study.candidates:
             for exempt in (False, True):
                 dt, _ = study.proposed(name, exempt)

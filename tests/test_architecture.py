@@ -3,7 +3,7 @@
 Layers, lowest first (a unit may import its own modules and any unit of a lower layer, never one of its own layer
 or above):
 
- 0. errors, fingerprint, mx106       — exceptions, the source hash, the servo's units
+ 0. errors, fingerprint, mx106, budget — exceptions, the source hash, the servo's units, what a run may need
  1. description (and the package)    — the robot
  2. kinematics                       — frames, IK, FK
  3. gait, terrain, servos, urdf      — what the legs are told, the ground, the servo laws, the URDF export
@@ -33,6 +33,7 @@ LAYERS = {
     "errors": 0,
     "fingerprint": 0,
     "mx106": 0,
+    "budget": 0.5,  # uses errors
     "description": 1,
     "": 1.5,  # the package itself: its version and the description
     "kinematics": 2,

@@ -46,7 +46,7 @@ def test_walk_json_is_one_object_of_every_metric():
     }
     assert expected <= set(metrics)
     assert metrics["sim_time_s"] == pytest.approx(1.5)
-    assert metrics["physics_steps"] == 750  # 1.5 s at the mx106 default of 2 ms
+    assert metrics["physics_steps"] == 600  # 1.5 s at the mx106 default of 2.5 ms
 
 
 def test_walk_prints_a_readable_summary_and_records_the_time_series(tmp_path):
@@ -55,11 +55,11 @@ def test_walk_prints_a_readable_summary_and_records_the_time_series(tmp_path):
     assert result.returncode == 0, result.stderr
     assert "sum of RMS motor powers" in result.stdout and "distance" in result.stdout
     recording, meta = load_recording(path)
-    assert recording.tau.shape == recording.omega.shape == (500, 24)
+    assert recording.tau.shape == recording.omega.shape == (400, 24)  # 1 s at 2.5 ms
     np.testing.assert_allclose(recording.power, recording.tau * recording.omega)
     assert meta["settings"]["gait"] == "tripod" and meta["settings"]["servo"] == "mx106"
-    assert meta["metrics"]["physics_steps"] == 750
-    assert np.diff(recording.t) == pytest.approx(0.002)
+    assert meta["metrics"]["physics_steps"] == 600
+    assert np.diff(recording.t) == pytest.approx(0.0025)
 
 
 def test_model_export_loads_in_plain_mujoco(tmp_path):
@@ -98,9 +98,10 @@ def test_walk_renders_a_video_with_frames(tmp_path):
         (["walk", "--terrain", "lava"], "terrain 'lava' is not valid"),
         (["walk", "--friction", "-1"], "--friction = '-1': must be a number in (0, 10]"),
         (["walk", "--body-height", "0.4"], "out of reach"),
-        (["walk", "--timestep", "0.003"], "must be a whole number of steps"),
+        (["walk", "--servo", "mx106", "--timestep", "0.003"], "must be a whole number of steps"),
+        (["walk", "--timestep", "0.01"], "off by 10 % or more above 0.0025 s"),
         (["walk", "--servo", "robotis"], "invalid choice: 'robotis'"),
-        (["walk", "--duration", "0"], "--duration = '0': must be a number in (0, 1000000] s"),
+        (["walk", "--duration", "0"], "--duration = '0': must be a number in (0, ∞) s"),
         (["walk", "--cycles", "2", "--duration", "3"], "give cycles or duration, not both"),
     ],
 )

@@ -15,7 +15,8 @@ With τ_j, ω_j the torque and speed of motor j sampled every physics step dt ov
 - ``min_stability_margin_m``: the smallest static margin of the measured centre of mass over the loaded feet
   (normal force ≥ 3 % of the robot's weight), projected along gravity, sampled at each control tick; null when
   at some tick no foot was loaded (there is no support polygon then), ``unsupported_ticks`` counting those ticks
-- ``fell``: the body touched the ground, or tilted more than 45° from the terrain normal
+- ``fell``: the body touched the ground, tilted more than 45° from the terrain normal, or left the ground model
+  (``left_ground``: the body beyond the terrain's edge, a slope's 10 m or a heightfield's patch)
 - ``slipped``: a loaded foot slid more than 10 mm over one contact (``max_slip_m`` is the largest slide), or the
   whole robot slid: its body ended more than 20 mm + 25 % of the commanded travel away from where the commanded
   (V, ω_z) would have taken it (``body_slide_m`` is that distance, in the terrain plane)
@@ -63,6 +64,7 @@ class Metrics:
     min_stability_margin_m: float | None
     unsupported_ticks: int
     fell: bool
+    left_ground: bool
     slipped: bool
     max_slip_m: float
     body_slide_m: float
@@ -107,6 +109,7 @@ def compute_metrics(recording: Recording, robot: RobotDescription, gait: GaitPar
         return joules / (weight * distance) if distance > _MIN_DISTANCE else None
 
     limit = robot.servo.torque_limit
+    left = _left_ground(body_pos, normal, recording.ground_extent)
     margin, unsupported = _min_stability_margin(
         com, foot_pos, foot_force, recording.steps_per_tick, LOAD_SHARE * weight
     )
@@ -125,7 +128,8 @@ def compute_metrics(recording: Recording, robot: RobotDescription, gait: GaitPar
         torque_saturation_fraction=float(np.mean(np.abs(recording.tau) >= 0.999 * limit)),
         min_stability_margin_m=margin,
         unsupported_ticks=unsupported,
-        fell=_fell(body_ground, body_quat, normal),
+        fell=_fell(body_ground, body_quat, normal) or left,
+        left_ground=left,
         slipped=foot_slide > SLIP_LIMIT or body_slid,
         max_slip_m=foot_slide,
         body_slide_m=body_slide,
@@ -181,6 +185,12 @@ def _fell(body_ground_contacts: np.ndarray, body_quat: np.ndarray, normal: np.nd
         return True
     up = np.array([_rotation(q)[:, 2] for q in body_quat[:: max(1, len(body_quat) // 400)]])
     return bool(np.any(up @ normal < math.cos(FALL_TILT)))
+
+
+def _left_ground(body_pos: np.ndarray, normal: np.ndarray, extent: np.ndarray) -> bool:
+    """Whether the body went beyond the ground's edge, measured along the ground's own x and y axes."""
+    along = np.array([normal[2], 0.0, -normal[0]])  # the ground's x axis: up the slope
+    return bool(np.any(np.abs(body_pos @ along) > extent[0]) or np.any(np.abs(body_pos[:, 1]) > extent[1]))
 
 
 def _max_slip(foot_force: np.ndarray, foot_pos: np.ndarray, load: float, normal: np.ndarray) -> float:

@@ -258,7 +258,6 @@ _PARAMETERS = [
         lambda s: s.cycles if s.duration is None else None,
         "cycles",
         low=1,
-        high=1e6,
     ),
     Parameter("terrain", str, "—", "the ground (docs/physics.md, Terrains)", "physics", lambda s: s.terrain.spec),
     Parameter(
@@ -334,7 +333,6 @@ _PARAMETERS = [
         _field("settle_time"),
         "settle_time",
         low=0.0,
-        high=3600.0,
     ),
     Parameter(
         "duration",
@@ -345,7 +343,6 @@ _PARAMETERS = [
         _field("duration"),
         "duration",
         low=0.0,
-        high=1e6,
         low_open=True,
     ),
     Parameter(
@@ -357,7 +354,6 @@ _PARAMETERS = [
         _field("warmup_cycles"),
         "warmup_cycles",
         low=0,
-        high=1e6,
     ),
     Parameter("slope_deg", float, "°", "terrain slope:DEG", "terrain shorthand", low=0.0, high=90.0, high_open=True),
     Parameter(

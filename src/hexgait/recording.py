@@ -44,6 +44,8 @@ class Recording:
         dt: time between samples, s (the physics step; the control period on hardware).
         rate: control rate, Hz.
         ground_normal: unit normal of the ground's mean surface, world frame, (3,).
+        ground_extent: half the ground's size along its own x (up a slope) and y axes, (2,), m; beyond it the robot
+            has left the ground model.
         t: time since the gait started (warm-up included), (n,), s.
         q_target: joint targets sent, (n, 24), rad; contact_planned: each leg in its support phase, (n, 6).
         q, omega, tau: joint angle (rad), speed (rad/s), torque (N·m), (n, 24); NaN where not measured.
@@ -69,6 +71,7 @@ class Recording:
     tau: np.ndarray
     power: np.ndarray
     ground_normal: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
+    ground_extent: np.ndarray = field(default_factory=lambda: np.array([np.inf, np.inf]))
     body_pos: np.ndarray | None = None
     body_quat: np.ndarray | None = None
     com: np.ndarray | None = None

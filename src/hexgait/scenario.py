@@ -17,6 +17,7 @@ from hexgait.description import LEG_NAMES
 from hexgait.errors import HexgaitError
 from hexgait.gait import GaitParameters, custom_pattern, named_pattern
 from hexgait.parameters import PARAMETERS, parameter
+from hexgait.servos.registry import servo_law_class
 from hexgait.settings import WalkSettings
 from hexgait.terrain import parse_terrain
 
@@ -46,11 +47,14 @@ def gait_parameters(params: Mapping[str, Any]) -> GaitParameters:
     return replace(_DEFAULTS.gait, pattern=pattern, velocity=velocity, **direct)
 
 
-def walk_settings(params: Mapping[str, Any]) -> WalkSettings:
-    """The WalkSettings of a scenario; parameters not given take their defaults."""
+def walk_settings(params: Mapping[str, Any], accuracy_checked: bool = True) -> WalkSettings:
+    """The WalkSettings of a scenario; parameters not given take their defaults. A physics step so coarse that the
+    servo law's metrics cannot be right is refused unless ``accuracy_checked`` is off (a convergence study)."""
     p = {name: coerce(name, value) for name, value in params.items()}
     if "cycles" in p and "duration" in p:
         raise HexgaitError("give cycles or duration, not both")
+    if accuracy_checked and "timestep" in p:
+        _check_accuracy(p["timestep"], p.get("servo", _DEFAULTS.servo))
     terrain = parse_terrain(_terrain_string(p), p.get("grid_spacing", _DEFAULTS.terrain.grid_spacing))
     return replace(
         _DEFAULTS,
@@ -69,6 +73,16 @@ def effective_parameters(params: Mapping[str, Any]) -> dict[str, Any]:
         if name in params:
             effective[name] = coerce(name, params[name])
     return effective
+
+
+def _check_accuracy(timestep: float, servo: str) -> None:
+    law = servo_law_class(servo)
+    if timestep > law.max_timestep:
+        raise HexgaitError(
+            f"timestep {timestep:g} s: the {servo} servo law's metrics are off by 10 % or more above "
+            f"{law.max_timestep:g} s (the convergence study, docs/physics.md), so its numbers could not be trusted; "
+            f"give a step <= {law.max_timestep:g} s (default {law.default_timestep:g} s)"
+        )
 
 
 def _direct(p: Mapping[str, Any], owner: str) -> dict[str, Any]:

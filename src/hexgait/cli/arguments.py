@@ -13,7 +13,8 @@ from hexgait.errors import HexgaitError
 # A comma-separated list of numbers such as "-0.1,0.2,-0.05". argparse takes a token starting with "-" for an
 # option unless it is a single plain number, so such lists are marked as values before parsing (see
 # `protect_number_lists`).
-_NUMBER_LIST = re.compile(r"^-[0-9.]*[0-9](?:[eE][-+]?[0-9]+)?(?:,[-+]?[0-9.]*[0-9](?:[eE][-+]?[0-9]+)?)+$")
+_NUMBER = r"(?:[0-9.]*[0-9](?:[eE][-+]?[0-9]+)?|inf(?:inity)?|nan)"  # inf and nan too: refused later, by name
+_NUMBER_LIST = re.compile(rf"^-{_NUMBER}(?:,[-+]?{_NUMBER})+$", re.IGNORECASE)
 
 
 class Parser(argparse.ArgumentParser):

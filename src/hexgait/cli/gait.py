@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -11,6 +10,7 @@ import numpy as np
 from hexgait.cli.arguments import add_json_option, add_robot_option
 from hexgait.cli.options import add_parameter_options, parameter_options
 from hexgait.cli.output import emit_json
+from hexgait.cli.paths import FIGURE, output_file
 from hexgait.description import LEG_NAMES, load_robot
 from hexgait.gait import GaitGenerator, GaitTrajectory
 from hexgait.kinematics.leg import JOINT_SYMBOLS
@@ -61,15 +61,16 @@ def trajectory_summary(trajectory: GaitTrajectory) -> dict[str, Any]:
 
 
 def run(args: argparse.Namespace) -> None:
+    plot = output_file(args.plot, "--plot", FIGURE) if args.plot else None
     robot = load_robot(args.robot)
     parameters = gait_parameters(gait_options(args))
     generator = GaitGenerator(robot, parameters)
     trajectory = generator.run(cycles(args))
-    if args.plot:
+    if plot is not None:
         from hexgait.plots.gait import plot_gait  # matplotlib only when a plot is asked for
 
         # the entry from the standing stance and at least one steady cycle, whose foot paths the figure shows
-        plot_gait(trajectory if cycles(args) >= 2 else generator.run(2), Path(args.plot))
+        plot_gait(trajectory if cycles(args) >= 2 else generator.run(2), plot)
     if args.json:
         emit_json(trajectory_summary(trajectory))
         return

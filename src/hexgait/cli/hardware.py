@@ -12,9 +12,12 @@ from typing import Any
 from hexgait.cli.arguments import add_json_option, add_robot_option, number
 from hexgait.cli.gait import add_gait_options, cycles, gait_options
 from hexgait.cli.output import emit_json
+from hexgait.cli.paths import RECORDING, output_file
 from hexgait.description import load_robot
 from hexgait.errors import FaultError, HexgaitError
 from hexgait.scenario import gait_parameters
+
+_MAX_ID = 252  # the largest Dynamixel ID (253 is reserved, 254 broadcast)
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -90,6 +93,8 @@ def run_hw_walk(args: argparse.Namespace) -> None:
     from hexgait.hardware.walker import StopOnSignal
 
     with StopOnSignal() as stop:  # first of all: from here on a signal is a clean stop, never a traceback
+        if args.record:
+            output_file(args.record, "--record", RECORDING)  # before anything moves: the log must not be lost
         log = _walk(args, stop)
         _record(args, log)
         rate = (len(log.t) - 1) / (log.t[-1] - log.t[0]) if len(log.t) > 1 else 0.0
@@ -189,7 +194,10 @@ def run_hw_scan(args: argparse.Namespace) -> None:
     first, sep, last = args.ids.partition(":")
     if not sep:
         raise HexgaitError(f"--ids {args.ids!r}: need FIRST:LAST, e.g. 0:30")
-    ids = list(range(_whole(first, "first ID"), _whole(last, "last ID") + 1))
+    low, high = _whole(first, "first ID"), _whole(last, "last ID")
+    if not low <= high <= _MAX_ID:
+        raise HexgaitError(f"--ids {args.ids!r}: need 0 <= FIRST <= LAST <= {_MAX_ID} (Dynamixel IDs)")
+    ids = list(range(low, high + 1))
     bus = _bus(args)
     try:
         found = bus.scan(ids)

@@ -11,6 +11,7 @@ from hexgait.cli.arguments import add_json_option, add_robot_option, whole_numbe
 from hexgait.cli.gait import add_gait_options
 from hexgait.cli.options import add_parameter_options, parameter_options
 from hexgait.cli.output import emit_json
+from hexgait.cli.paths import output_file, output_folder
 from hexgait.cli.walk import (
     add_measurement_options,
     add_physics_options,
@@ -23,9 +24,9 @@ from hexgait.studies.grid import grid_points, load_study_file, parse_param
 from hexgait.studies.optimize import DEFAULT_WARMUP_CYCLES
 from hexgait.studies.registry import STUDIES, study_named
 from hexgait.studies.report import reproduce, timing_line
-from hexgait.studies.runner import BACKENDS, Execution, SweepSummary, make_points, run_sweep
+from hexgait.studies.runner import BACKENDS, Execution, SweepSummary, check_execution, make_points, run_sweep
 from hexgait.studies.store import EXPORT_FORMATS, ResultsStore
-from hexgait.studies.study import run_study
+from hexgait.studies.study import check_study, run_study
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -95,7 +96,18 @@ def _add_execution_options(parser: argparse.ArgumentParser) -> None:
 
 def _execution(args: argparse.Namespace, progress: bool = True) -> Execution:
     workers = None if args.workers is None else whole_number(args.workers, "workers", 1)
-    return Execution(args.backend, workers, args.address, progress)
+    execution = Execution(args.backend, workers, args.address, progress)
+    check_execution(execution)  # before any file is opened
+    return execution
+
+
+def _store(text: str) -> Path:
+    """A results store's path, checked before any work: an existing store must be one, a new one writable."""
+    path = Path(text)
+    if path.exists():
+        ResultsStore(path).close()  # refuses a file that is not a store, or not hexgait's
+        return path
+    return output_file(text, "--db")
 
 
 def run_sweep_command(args: argparse.Namespace) -> None:
@@ -115,8 +127,9 @@ def run_sweep_command(args: argparse.Namespace) -> None:
     if clash:
         raise HexgaitError(f"parameter {clash[0]} is fixed both by an option and by the study file; give it once")
     points = make_points(grid_points(grid, {**fixed, **options}), args.robot)
-    with ResultsStore(Path(args.db)) as store:
-        summary = run_sweep(points, store, _execution(args, progress=not args.json), args.retry_failed)
+    execution = _execution(args, progress=not args.json)
+    with ResultsStore(_store(args.db)) as store:
+        summary = run_sweep(points, store, execution, args.retry_failed)
     if args.json:
         emit_json({**vars(summary), "throughput": summary.throughput, "db": args.db})
         return
@@ -137,8 +150,9 @@ def _print_summary(summary: SweepSummary, db: str) -> None:
 def run_export(args: argparse.Namespace) -> None:
     if not Path(args.db).is_file():
         raise HexgaitError(f"results file {args.db!r} does not exist")
+    output = output_file(args.output, "--output", (f".{args.format}",))
     with ResultsStore(Path(args.db)) as store:
-        count = store.export(Path(args.output), args.format)
+        count = store.export(output, args.format)
     print(f"{count} rows written to {args.output}")
 
 
@@ -166,7 +180,8 @@ def run_optimize(args: argparse.Namespace) -> None:
     seed = whole_number(args.seed, "seed", 0)
     if not args.json:
         print(f"search stored in {args.db}", flush=True)
-    result = optimize(Path(args.db), trials, conditions, args.robot, seed, Execution(workers=1, progress=not args.json))
+    db = _store(args.db)
+    result = optimize(db, trials, conditions, args.robot, seed, Execution(workers=1, progress=not args.json))
     document = {
         "objective": OBJECTIVE,
         "best": result.best,
@@ -200,7 +215,12 @@ def run_optimize(args: argparse.Namespace) -> None:
 
 
 def run_reproduce(args: argparse.Namespace) -> None:
-    result = reproduce(Path(args.out), args.quick, _execution(args), args.robot, measurement_options(args))
+    out = output_folder(args.out, "--out")
+    overrides = measurement_options(args)
+    execution = _execution(args)
+    for study in STUDIES.values():
+        check_study(study, args.quick, overrides, args.robot)  # a refused reproduction leaves no file behind
+    result = reproduce(out, args.quick, execution, args.robot, overrides)
     walks = sum(s.total for s in result.sweeps)
     print(f"{walks} walks; report written to {result.report}")
     print(timing_line(result.sweeps, result.elapsed_s))

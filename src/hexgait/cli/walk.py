@@ -6,13 +6,13 @@ import argparse
 import os
 import sys
 from collections.abc import Callable
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from hexgait.cli.arguments import add_json_option, add_robot_option
 from hexgait.cli.gait import add_gait_options, gait_options
 from hexgait.cli.options import add_parameter_options, parameter_options
 from hexgait.cli.output import emit_json
+from hexgait.cli.paths import FIGURE, RECORDING, VIDEO, output_file
 from hexgait.controllers.fixed import FixedGait
 from hexgait.description import load_robot
 from hexgait.errors import HexgaitError
@@ -72,6 +72,9 @@ def walk_options(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def run_walk(args: argparse.Namespace) -> None:
+    record = output_file(args.record, "--record", RECORDING) if args.record else None
+    plot = output_file(args.plot, "--plot", FIGURE) if args.plot else None
+    video = output_file(args.video, "--video", VIDEO) if args.video else None
     robot = load_robot(args.robot)
     settings = walk_settings(walk_options(args))
     if (
@@ -87,20 +90,20 @@ def run_walk(args: argparse.Namespace) -> None:
     from hexgait.walk import simulate_walk
 
     result = simulate_walk(robot, settings, progress=_progress("simulating"))
-    if args.record:
+    if record is not None:
         from hexgait.recording import save_recording
 
         meta = {"settings": effective_parameters(walk_options(args)), "metrics": result.summary()}
-        save_recording(result.recording, Path(args.record), robot, meta)
-    if args.plot:
+        save_recording(result.recording, record, robot, meta)
+    if plot is not None:
         from hexgait.plots.walk import plot_walk
 
-        plot_walk(result, Path(args.plot))
-    if args.video:
+        plot_walk(result, plot)
+    if video is not None:
         from hexgait.physics.video import render_video
 
         rendering = _progress("rendering", off_terminal=True)
-        frames = render_video(result.scene, result.recording, Path(args.video), progress=rendering)
+        frames = render_video(result.scene, result.recording, video, progress=rendering)
     if args.json:
         emit_json(result.summary())
     else:
@@ -117,13 +120,9 @@ def run_walk(args: argparse.Namespace) -> None:
 
 
 def run_model(args: argparse.Namespace) -> None:
-    path = Path(args.export)
     formats = {".xml": "MJCF", ".mjcf": "MJCF", ".urdf": "URDF"}
-    export_format = formats.get(path.suffix.lower())
-    if export_format is None:
-        extension = f"unknown extension {path.suffix!r}" if path.suffix else "no extension"
-        allowed = ", ".join(f"{suffix} ({name})" for suffix, name in formats.items())
-        raise HexgaitError(f"--export {path}: {extension}; the format follows the extension: {allowed}")
+    path = output_file(args.export, "--export", tuple(formats))  # the format follows the extension
+    export_format = formats[path.suffix.lower()]
     robot = load_robot(args.robot)
     if export_format == "URDF":  # the robot alone: terrain, servo law and timestep belong to the MuJoCo scene
         from hexgait.urdf import write_urdf

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hexgait import budget
 from hexgait.description import LEG_NAMES, RobotDescription
 from hexgait.errors import GaitError, JointLimitError, UnreachableError
 from hexgait.gait.patterns import GaitPattern, named_pattern
@@ -32,6 +33,7 @@ from hexgait.kinematics import (
 )
 
 _TICK_TOLERANCE = 1e-9
+_BYTES_PER_TICK = 2048  # a tick's samples, targets and stability margin while a trajectory is built (an estimate)
 
 
 def transfer_duration(support: float, duty_factor: float) -> float:
@@ -230,6 +232,8 @@ class GaitGenerator:
         """``cycles`` whole gait cycles from the standing stance, with the static stability margin of each tick."""
         if cycles < 1:
             raise GaitError(f"cycles {cycles}: must be a whole number >= 1")
+        ticks = cycles * self.parameters.ticks_per_cycle
+        budget.check(f"{cycles:,} gait cycles ({ticks:,} ticks)", memory=ticks * _BYTES_PER_TICK, seconds=ticks * 1e-4)
         self.reset()
         samples = [self.step() for _ in range(cycles * self.parameters.ticks_per_cycle)]
         q = np.stack([s.q for s in samples])

@@ -27,7 +27,12 @@ from hexgait.terrain.base import PLANE_HALF_SIZE
 
 TORSO = "torso"
 IMU = "imu"  # the site of the body's gyro and accelerometer, at the body frame origin
-NOSLIP_ITERATIONS = 3
+IMPRATIO = 100.0  # frictional over normal constraint impedance: sticking friction without the noslip pass
+_INTEGRATORS = {
+    "euler": mujoco.mjtIntegrator.mjINT_EULER,
+    "rk4": mujoco.mjtIntegrator.mjINT_RK4,
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+}
 _GROUND_BITS, _ROBOT_BITS = 1, 2
 _TOUCH_SITE_SCALE = 1.2  # the touch zone is a little larger than the foot ball
 _HFIELD_BASE = 0.05  # m of solid below the lowest heightfield point
@@ -92,12 +97,13 @@ def build_scene(
     spec.modelname = f"hexgait_{robot.name}"
     spec.compiler.degree = False  # every angle here is in radians
     spec.option.timestep = timestep
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
-    # MuJoCo's soft friction lets a loaded foot creep (35 mm in 6 s standing on a 20° slope at μ = 1); the noslip
-    # pass makes friction Coulomb: a foot slides only on the edge of its friction cone.
-    spec.option.noslip_iterations = NOSLIP_ITERATIONS
     law = servo_law(servo, robot)
+    spec.option.integrator = _INTEGRATORS[law.integrator]
+    # MuJoCo's soft friction lets a loaded foot creep (35 mm in 6 s standing on a 20° slope at μ = 1 by default).
+    # Elliptic cones with a high impedance ratio hold it to 0.4 mm in 6 s and, unlike the noslip pass, converge as
+    # the step shrinks (the convergence study in docs/physics.md).
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.option.impratio = IMPRATIO
     _add_visuals(spec)
     ground = add_ground(spec, terrain)
     ground.friction = [friction, 0.005, 0.0001]
@@ -200,16 +206,20 @@ def _add_robot(spec: mujoco.MjSpec, robot: RobotDescription, law: ServoLaw) -> m
             )
             length = leg.lengths[k]
             tube_end = length - leg.foot_radius if joint == "tarsus" else length
-            _robot_geom(
+            tube = _robot_geom(
                 link,
                 name=f"{leg.name}_{joint}_link",
                 type=mujoco.mjtGeom.mjGEOM_CAPSULE,
                 size=[leg.link_radius, 0, 0],
                 fromto=[0, 0, 0, tube_end, 0, 0],
-                mass=leg.link_mass[k],
+                mass=leg.link_mass[k] if joint != "tarsus" else 0.0,
                 rgba=[0.75, 0.77, 0.80, 1],
             )
             if joint == "tarsus":
+                # The tube stops at the foot ball; the link's structure mass sits where the mass model puts it, at
+                # the middle of the whole link, so that physics and kinematics agree on the centre of mass.
+                tube.density = 0.0
+                _structure_mass(link, f"{leg.name}_{joint}_mass", leg.link_radius, length, leg.link_mass[k])
                 _add_foot(link, leg.name, leg.foot_radius, tube_end)
             else:  # the next joint's servo rides at this link's end
                 _housing(link, f"{leg.name}_{JOINT_NAMES[k + 1]}_servo", servo, [length, 0, 0], [1, 0, 0, 0])
@@ -238,6 +248,16 @@ def _distal_inertia(leg: Leg, servo: Servo, joint: int) -> float:
     links = sum(m * ((axes[k] + axes[k + 1]) / 2) ** 2 for k, m in enumerate(leg.link_mass) if k >= joint)
     servos = servo.mass * np.sum(axes[joint + 1 : 4] ** 2)  # the servos riding on the moved links
     return float(links + servos)
+
+
+def _structure_mass(body: mujoco.MjsBody, name: str, radius: float, length: float, mass: float) -> None:
+    """A link's structure mass as a capsule from its joint to its end that collides with nothing and is not drawn
+    (group 3)."""
+    geom = body.add_geom(
+        name=name, type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[radius, 0, 0], fromto=[0, 0, 0, length, 0, 0], group=3
+    )
+    geom.mass = mass
+    geom.contype, geom.conaffinity = 0, 0
 
 
 def _add_foot(tarsus: mujoco.MjsBody, leg: str, radius: float, centre: float) -> None:

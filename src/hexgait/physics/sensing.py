@@ -50,6 +50,7 @@ def recording(
         dt=scene.timestep,
         rate=rate,
         ground_normal=scene.terrain.normal,
+        ground_extent=np.array(scene.terrain.half_extent),
         t=np.arange(first_step + 1, first_step + steps + 1) * scene.timestep,
         q=_stack(scene, sensordata, "q", JOINTS)[..., 0],
         omega=omega,

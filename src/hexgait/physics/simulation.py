@@ -28,6 +28,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
+from hexgait import budget
 from hexgait.controllers.base import Command, Controller, Observation, OpenLoopController, Plan
 from hexgait.controllers.registry import make_controller
 from hexgait.description import RobotDescription
@@ -42,6 +43,8 @@ from hexgait.terrain import Terrain
 _CLEARANCE = 0.002  # m between the feet and the ground at the start
 _MAX_SPEED = 1000.0  # rad/s or m/s: no servo or fall gets near; only a numerical blow-up does
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
+_BYTES_PER_STEP = 4096  # recorded sensors, qpos and targets of one physics step, and their copies (an estimate)
+_SECONDS_PER_STEP = 50e-6  # wall time of one physics step on one core (measured: 46–49 µs)
 
 
 class DivergenceError(HexgaitError):
@@ -132,6 +135,12 @@ def simulate(
         raise HexgaitError("a walk needs at least one control tick: raise --cycles or --duration")
     if settings.warmup_cycles < 0:
         raise HexgaitError(f"warm-up cycles {settings.warmup_cycles}: must be a whole number >= 0")
+    total_steps = (settle_ticks + gait_ticks) * steps
+    budget.check(
+        f"a walk of {settle_ticks + gait_ticks:,} control ticks ({total_steps:,} physics steps)",
+        memory=total_steps * _BYTES_PER_STEP,
+        seconds=total_steps * _SECONDS_PER_STEP,
+    )
     stance = controller.stance()
     plan = controller.plan(gait_ticks) if isinstance(controller, OpenLoopController) else None
     controller.reset()
@@ -217,6 +226,7 @@ def place_standing(scene: Scene, data: mujoco.MjData, stance: Command, heading: 
     else:
         # Lift the body until every home foot is above the highest grid corner around it.
         feet = (rotation @ stance.feet_body.T).T
+        _check_footprint(terrain, feet)
         spacing = terrain.grid_spacing
         corners = [(dx, dy) for dx in (-spacing, 0.0, spacing) for dy in (-spacing, 0.0, spacing)]
         ground = max(float(np.max(terrain.height_at(feet[:, 0] + dx, feet[:, 1] + dy))) for dx, dy in corners)
@@ -228,6 +238,18 @@ def place_standing(scene: Scene, data: mujoco.MjData, stance: Command, heading: 
     data.qpos[scene.qpos_index] = stance.q.ravel()
     data.ctrl[:] = stance.q.ravel()
     mujoco.mj_forward(scene.model, data)
+
+
+def _check_footprint(terrain: Terrain, feet: np.ndarray) -> None:
+    """A heightfield must hold the robot's feet with a grid cell to spare around them."""
+    half_x, half_y = terrain.half_extent
+    reach_x, reach_y = np.abs(feet[:, 0]).max() + terrain.grid_spacing, np.abs(feet[:, 1]).max() + terrain.grid_spacing
+    if reach_x > half_x or reach_y > half_y:
+        raise HexgaitError(
+            f"terrain {terrain.spec!r} is {2 * half_x:.2f} × {2 * half_y:.2f} m, smaller than the robot's footprint: "
+            f"its feet stand within {2 * reach_x:.2f} × {2 * reach_y:.2f} m (a grid cell included); give a larger "
+            "heightmap or a larger --grid-spacing"
+        )
 
 
 def _check_divergence(

@@ -7,6 +7,7 @@ software GL.
 
 from __future__ import annotations
 
+import math
 import os
 import warnings
 from collections.abc import Callable
@@ -71,8 +72,9 @@ def render_video(
     camera.trackbodyid = model.body(TORSO).id
     camera.distance, camera.elevation, camera.azimuth = 1.4, -22.0, 135.0
     qpos = recording.qpos
-    stride = max(1, round(1.0 / (fps * recording.dt)))
-    frames = range(0, len(qpos), stride)
+    # a frame every 1/fps s of the recording, each the sample nearest its time: the video lasts what the walk did
+    duration = len(qpos) * recording.dt
+    frames = [min(len(qpos) - 1, round(k / fps / recording.dt)) for k in range(max(1, math.floor(duration * fps)))]
     path.parent.mkdir(parents=True, exist_ok=True)
     try:
         writer: Any = imageio.get_writer(path, fps=fps, codec="libx264", quality=7, macro_block_size=8)

@@ -50,7 +50,9 @@ class ServoLaw(ABC):
 
     name: ClassVar[str]
     description: ClassVar[str]
-    default_timestep: ClassVar[float]  # s, from the convergence study in docs/physics.md
+    integrator: ClassVar[str]  # MuJoCo's integrator for this law's dynamics: "euler", "rk4" or "implicitfast"
+    default_timestep: ClassVar[float]  # s: the coarsest step within 2 % of the converged reference (docs/physics.md)
+    max_timestep: ClassVar[float]  # s: beyond it the convergence study finds the metrics off by about 10 % or more
     gains_schema: ClassVar[type[Gains]]
 
     def __init__(self, robot: RobotDescription) -> None:

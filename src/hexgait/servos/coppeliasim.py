@@ -31,7 +31,9 @@ class CoppeliaSimGains(Gains):
 class CoppeliaSim(ServoLaw):
     name = "coppeliasim"
     description = "CoppeliaSim's joint controller with the paper's PID gains"
-    default_timestep = 0.00025
+    integrator = "rk4"  # the stiff velocity loop (5 ms time constant) needs a high-order step, not a fine one
+    default_timestep = 0.00125
+    max_timestep = 0.0025
     gains_schema: ClassVar[type[Gains]] = CoppeliaSimGains
 
     def motor(self, load_inertia: float) -> DcMotor:

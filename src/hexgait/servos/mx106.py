@@ -28,7 +28,9 @@ class Mx106Gains(Gains):
 class Mx106(ServoLaw):
     name = "mx106"
     description = "the MX-106's firmware position controller in voltage mode"
-    default_timestep = 0.002
+    integrator = "implicitfast"
+    default_timestep = 0.0025
+    max_timestep = 0.005
     gains_schema: ClassVar[type[Gains]] = Mx106Gains
 
     def motor(self, load_inertia: float) -> DcMotor:

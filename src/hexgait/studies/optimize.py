@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from hexgait import budget
 from hexgait.description import load_robot, robot_file
 from hexgait.errors import HexgaitError
 from hexgait.fingerprint import source_fingerprint
@@ -45,6 +46,7 @@ SPACE = {"body_height": (0.025, 0.2), "foot_radius": (0.275, 0.4), "step_height"
 CYCLE_SIXTHS = (7, 40)  # cycle of 6 m ticks: 2.1 to 12 s at 20 Hz
 DEFAULT_WARMUP_CYCLES = 1  # steady state: the entry from the standing stance is not what a gait costs
 SEARCHED = (*SPACE, "cycle_time", "duty_factor", "gait")
+_SECONDS_PER_TRIAL = 0.5  # the cheapest trial (a short mx106 walk) on one core
 
 
 @dataclass(frozen=True)
@@ -120,6 +122,7 @@ def optimize(
         raise HexgaitError("optimize needs Optuna: pip install optuna") from None
     if trials < 1:
         raise HexgaitError(f"trials {trials}: must be >= 1")
+    budget.check(f"{trials:,} trials", seconds=trials * _SECONDS_PER_TRIAL)
     clash = sorted(set(conditions) & set(SEARCHED))
     if clash:
         raise HexgaitError(f"{clash[0]} is searched; it cannot also be fixed")
@@ -170,7 +173,7 @@ def optimize(
         meter.close()
         completed = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
         if not completed:
-            raise HexgaitError(_why_none_walked(study, conditions))
+            raise HexgaitError(_why_none_walked(study, conditions, run))
         best = study.best_trial
         paper_params = {**conditions, "gait": "wave", **PAPER_CHOICE}
         (paper,) = run([paper_params])
@@ -198,12 +201,29 @@ def _outcome(row: Row) -> str:
     return "fell" if row["fell"] else "made no progress"
 
 
-def _why_none_walked(study: Any, conditions: dict[str, Any]) -> str:
-    """How the trials ended, most common first, with the conditions they ran under."""
+def _why_none_walked(study: Any, conditions: dict[str, Any], run: Any) -> str:
+    """How the trials ended, and which condition is to blame: the paper's gait is walked with each given condition
+    put back to its default in turn; the conditions whose default lets it walk are named."""
     outcomes: dict[str, int] = {}
     for trial in study.trials:
         outcome = str(trial.user_attrs.get("outcome", "did not finish"))
         outcomes[outcome] = outcomes.get(outcome, 0) + 1
-    given = ", ".join(f"{k} = {v}" for k, v in sorted(conditions.items()))
     ended = "; ".join(f"{n} {o}" for o, n in sorted(outcomes.items(), key=lambda item: -item[1]))
-    return f"none of the {len(study.trials)} trials walked under {given}: {ended}"
+    given = {k: v for k, v in conditions.items() if k != "warmup_cycles"}
+    paper = {"gait": "wave", **PAPER_CHOICE}
+    blamed = [
+        name
+        for name in sorted(given)
+        if _walked(run([{**{k: v for k, v in conditions.items() if k != name}, **paper}])[0])
+    ]
+    shown = ", ".join(f"{k} = {v}" for k, v in sorted(given.items())) or "the defaults"
+    if blamed:
+        culprits = " or ".join(f"{name} = {given[name]}" for name in blamed)
+        return (
+            f"none of the {len(study.trials)} trials walked under {shown} ({ended}): {culprits} is what no gait of the "
+            "search walks under — with it at its default, the paper's gait walks"
+        )
+    return (
+        f"none of the {len(study.trials)} trials walked under {shown} ({ended}), and putting any one condition back "
+        "to its default does not let the paper's gait walk either"
+    )

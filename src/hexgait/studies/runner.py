@@ -31,7 +31,7 @@ from typing import Any
 
 from hexgait import __version__
 from hexgait.description import load_robot, robot_file
-from hexgait.errors import HexgaitError
+from hexgait.errors import HexgaitError, UnknownNameError
 from hexgait.fingerprint import source_fingerprint
 from hexgait.scenario import effective_parameters, walk_settings
 from hexgait.studies.progress import Progress
@@ -129,6 +129,18 @@ class SweepSummary:
         return self.simulated_s / self.wall_time_s if self.wall_time_s > 0 else 0.0
 
 
+def check_execution(execution: Execution) -> None:
+    """Refuse a backend that does not exist, a worker count below one, or a Ray cluster nothing answers at."""
+    if execution.backend not in BACKENDS:
+        raise UnknownNameError("backend", execution.backend, BACKENDS)
+    if execution.workers is not None and execution.workers < 1:
+        raise HexgaitError(f"workers {execution.workers}: must be >= 1")
+    if execution.address is not None:
+        if execution.backend != "ray":
+            raise HexgaitError("--address is for the ray backend; the local pool runs on this machine")
+        _check_reachable(execution.address)
+
+
 def run_sweep(
     points: Sequence[Point],
     store: ResultsStore,
@@ -138,11 +150,8 @@ def run_sweep(
 ) -> SweepSummary:
     """Run the points not yet stored (and, with ``retry_failed``, those that failed) and store their rows."""
     execution = execution or Execution()
-    if execution.backend not in BACKENDS:
-        raise HexgaitError(f"backend {execution.backend!r} does not exist; available: {', '.join(BACKENDS)}")
+    check_execution(execution)
     workers = execution.workers or os.cpu_count() or 1
-    if workers < 1:
-        raise HexgaitError(f"workers {workers}: must be >= 1")
     unique = list({p.key: p for p in points}.values())
     fingerprint = source_fingerprint()
     stored = store.fingerprints()
@@ -167,8 +176,6 @@ def run_sweep(
 
 
 def _run_local(points: Sequence[Point], workers: int, address: str | None) -> Iterator[dict[str, Any]]:
-    if address is not None:
-        raise HexgaitError("--address is for the ray backend; the local pool runs on this machine")
     if workers == 1:
         yield from (run_point(p) for p in points)
         return
@@ -263,8 +270,6 @@ def _run_ray(points: Sequence[Point], workers: int, address: str | None) -> Iter
         import ray
     except ImportError:
         raise HexgaitError("the ray backend needs Ray: pip install 'hexgait[cluster]'") from None
-    if address is not None:
-        _check_reachable(address)
     with _stdout_to_stderr():  # Ray prints to standard output (a lost node, say); that is for --json alone
         yield from _ray_rows(ray, points, workers, address)
 

@@ -41,22 +41,41 @@ METRIC_COLUMNS = [f.name for f in fields(Metrics)] + [*(f.name for f in fields(R
 FIXED_COLUMNS = list(_FIXED_COLUMNS)
 
 
+_SQLITE_HEADER = b"SQLite format 3\x00"
+
+
 class ResultsStore:
-    """A results file, opened (and created if absent)."""
+    """A results file, opened (and created if absent). A file that is not SQLite, is read-only, or holds a
+    ``results`` table that is not hexgait's is refused, naming the file."""
 
     def __init__(self, path: Path) -> None:
         self.path = Path(path)
+        _check_file(self.path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         try:
             self._db = sqlite3.connect(self.path, timeout=30.0)
+            self._check_table()
             self._db.execute("PRAGMA journal_mode=WAL")
             self._db.execute("PRAGMA synchronous=NORMAL")
             columns = ", ".join(f'"{name}" {kind}' for name, kind in _FIXED_COLUMNS.items())
             self._db.execute(f"CREATE TABLE IF NOT EXISTS results ({columns})")
             self._add_columns(_FIXED_COLUMNS)  # a store written before a column existed
             self._db.commit()
+        except sqlite3.OperationalError as exc:
+            problem = "is read-only" if "readonly" in str(exc) else f"cannot be used ({exc})"
+            raise HexgaitError(f"results file {str(self.path)!r} {problem}") from None
         except sqlite3.DatabaseError as exc:
             raise HexgaitError(f"results file {str(self.path)!r} is not a usable SQLite database: {exc}") from None
+
+    def _check_table(self) -> None:
+        """A ``results`` table already there must be hexgait's: its key and status columns."""
+        existing = {info[1] for info in self._db.execute("PRAGMA table_info(results)")}
+        if existing and not {"key", "status"} <= existing:
+            shown = ", ".join(sorted(existing)[:6])
+            raise HexgaitError(
+                f"results file {str(self.path)!r} holds a 'results' table that is not hexgait's (columns {shown}…); "
+                "give another --db"
+            )
 
     def close(self) -> None:
         self._db.close()
@@ -135,6 +154,21 @@ class ResultsStore:
             if name not in existing:
                 kind = _COLUMN_TYPES.get(name) or _FIXED_COLUMNS.get(name, "TEXT").split()[0]
                 self._db.execute(f'ALTER TABLE results ADD COLUMN "{name}" {kind}')
+
+
+def _check_file(path: Path) -> None:
+    """An existing path must be a SQLite file (an empty file is a new store)."""
+    if not path.exists():
+        return
+    if not path.is_file():
+        raise HexgaitError(f"results file {str(path)!r} is not a file")
+    try:
+        with path.open("rb") as file:
+            header = file.read(len(_SQLITE_HEADER))
+    except OSError as exc:
+        raise HexgaitError(f"results file {str(path)!r} cannot be read: {exc.strerror}") from None
+    if header and header != _SQLITE_HEADER:
+        raise HexgaitError(f"results file {str(path)!r} is not a SQLite database; give another --db")
 
 
 def load_results(path: str | Path) -> Any:

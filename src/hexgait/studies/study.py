@@ -103,6 +103,26 @@ def scenario_runner(
     return run
 
 
+def study_scenarios(
+    study: Study, quick: bool = False, overrides: dict[str, Any] | None = None
+) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+    """The grid's scenarios of a study and its fixed parameters with ``overrides``; a parameter both swept and
+    overridden is refused."""
+    grid = study.quick_grid if quick else study.grid
+    overrides = dict(overrides or {})
+    swept = sorted(set(overrides) & set(grid))
+    if swept:
+        raise HexgaitError(f"{swept[0]} is swept by the {study.name} study; it cannot also be fixed")
+    fixed = {**study.fixed, **overrides}
+    return grid_points(grid, fixed), fixed
+
+
+def check_study(study: Study, quick: bool, overrides: dict[str, Any], robot: str | None) -> None:
+    """Refuse now, before a file is written, a study whose points could not all be made (a bad override, robot or
+    parameter)."""
+    make_points(study_scenarios(study, quick, overrides)[0], robot)
+
+
 def row_columns(params: dict[str, Any]) -> list[str]:
     """The columns of a scenario's row: the store's own, its effective parameters, the metrics."""
     return [*FIXED_COLUMNS, *effective_parameters(params), *METRIC_COLUMNS]
@@ -119,15 +139,10 @@ def run_study(
 ) -> StudyRun:
     """Run a study (its quick grid if ``quick``), with ``overrides`` added to its fixed parameters, and write its
     figure and table into ``out``."""
-    grid = study.quick_grid if quick else study.grid
-    overrides = dict(overrides or {})
-    swept = sorted(set(overrides) & set(grid))
-    if swept:
-        raise HexgaitError(f"{swept[0]} is swept by the {study.name} study; it cannot also be fixed")
-    fixed = {**study.fixed, **overrides}
+    scenarios, fixed = study_scenarios(study, quick, overrides)
     sweeps: list[SweepSummary] = []
     run = scenario_runner(store, execution or Execution(), robot, study.name, sweeps)
-    rows = run(grid_points(grid, fixed))
+    rows = run(scenarios)
     rows += study.refine(rows, fixed, run)
     out.mkdir(parents=True, exist_ok=True)
     findings = study.analyse(rows)

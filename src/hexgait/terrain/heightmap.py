@@ -27,7 +27,10 @@ class Heightmap(TerrainKind):
                 raise TerrainError(
                     f"terrain {spec!r}: a PNG heightmap needs its white altitude, heightmap:FILE.png:MAX_M"
                 )
-            heights = _png_gray(path) * number(args[1], "maximum altitude", spec)
+            scale = number(args[1], "maximum altitude", spec)
+            if not 0.0 < scale <= 1.0:
+                raise TerrainError(f"terrain {spec!r}: maximum altitude {scale} m must be in (0, 1]")
+            heights = _png_gray(path, spec) * scale
         elif suffix == ".csv":
             if len(args) != 1:
                 raise TerrainError(f"terrain {spec!r}: a CSV heightmap is in metres already; drop the :MAX_M")
@@ -44,10 +47,13 @@ class Heightmap(TerrainKind):
         return Terrain(spec=spec, heights=heights[::-1].copy(), grid_spacing=grid_spacing)
 
 
-def _png_gray(path: Path) -> np.ndarray:
+def _png_gray(path: Path, spec: str) -> np.ndarray:
     from matplotlib import image  # only for PNG heightmaps
 
-    pixels = image.imread(path)
+    try:
+        pixels = image.imread(path)
+    except (OSError, SyntaxError, ValueError) as exc:  # Pillow's errors for an empty, corrupt or truncated file
+        raise TerrainError(f"terrain {spec!r}: {path} is not a readable PNG image ({exc})") from None
     if pixels.ndim == 3:
         pixels = pixels[..., :3].mean(axis=-1)
     return np.asarray(pixels, dtype=float)
