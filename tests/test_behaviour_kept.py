@@ -1,6 +1,7 @@
-"""The refactors kept the numbers: the paper's walk and four others, the gait's joint targets and the goal ticks a
-hardware walk sends are those recorded at commit 05b3ea6, before the code was restructured (a deliberate change of
-physics changes this file with it, and says why)."""
+"""Restructuring keeps the numbers: the paper's walk and four others, the gait's joint targets and the goal ticks a
+hardware walk sends are those recorded in ``tests/data/behaviour_recorded.json``. The file says when and why it was
+last recorded: only a deliberate change of physics or of the gait records it again (the restructuring of the code
+into a controller seam, a physics package and registries kept the values recorded before it, at 05b3ea6)."""
 
 import hashlib
 import json
@@ -14,7 +15,7 @@ from hexgait.hardware.mapping import ServoMap
 from hexgait.scenario import walk_settings
 from hexgait.walk import simulate_walk
 
-RECORDED = json.loads((Path(__file__).parent / "data" / "behaviour_before_refactor.json").read_text())
+RECORDED = json.loads((Path(__file__).parent / "data" / "behaviour_recorded.json").read_text())
 GAITS = {
     "wave": GaitParameters(),
     "tripod_turn": GaitParameters(pattern=named_pattern("tripod"), velocity=(0.02, 0.005), yaw_rate=0.05),
@@ -33,7 +34,7 @@ def test_a_walk_has_the_recorded_metrics(robot, name):
     walk = simulate_walk(robot, walk_settings(recorded["params"]))
     now = {**walk.metrics.as_dict(), **walk.statistics.as_dict()}
     for metric, value in recorded["metrics"].items():
-        assert now[metric] == pytest.approx(value, rel=1e-9, abs=1e-12), metric
+        assert now[metric] == (value if value is None else pytest.approx(value, rel=1e-9, abs=1e-12)), metric
 
 
 @pytest.mark.parametrize("name", list(GAITS))

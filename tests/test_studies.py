@@ -225,3 +225,14 @@ def test_sigkill_of_a_sweep_leaves_no_pool_worker_running(tmp_path):
     for worker in alive:
         os.kill(worker, signal.SIGKILL)
     assert not alive
+
+
+def test_points_that_share_a_model_give_the_same_rows_batched_on_two_threads(tmp_path):
+    points = make_points(grid_points({"body_height": [0.05, 0.0625, 0.075], "step_height": [0.025, 0.05]}, FAST))
+    rows = {}
+    for workers in (1, 2):  # one worker: each point alone; two: one batch of six on two threads
+        with ResultsStore(tmp_path / f"{workers}.sqlite") as store:
+            run_sweep(points, store, Execution(workers=workers, progress=False))
+            rows[workers] = _deterministic(store.rows())
+    assert len(rows[1]) == 6 and all(row["status"] == "ok" for row in rows[1])
+    assert rows[1] == rows[2]

@@ -40,6 +40,7 @@ from hexgait.studies.store import ResultsStore
 BACKENDS = ("local", "ray")
 _WORKER_RETRIES = 2  # times a point is resubmitted after the process running it died
 _CONNECT_TIMEOUT = 10.0  # s to reach a Ray cluster's address
+_BATCH_PER_WORKER = 4  # points per thread in one batch: large enough to keep the cores busy, small for progress
 _PR_SET_PDEATHSIG = 1  # Linux prctl option: the signal a process gets when its parent dies
 
 
@@ -80,11 +81,8 @@ def run_point(point: Point) -> dict[str, Any]:
         row.update(result.metrics.as_dict())
         row.update(result.statistics.as_dict())
         row["status"], row["error"] = "ok", None
-    except HexgaitError as exc:
-        row["status"], row["error"] = "failed", str(exc)
     except Exception as exc:  # one point's failure, whatever it is, must not stop the sweep
-        row["status"] = "failed"
-        row["error"] = f"{type(exc).__name__}: {exc} ({traceback.extract_tb(exc.__traceback__)[-1].name})"
+        row.update(_failure(exc))
     row["point_wall_time_s"] = time.perf_counter() - started
     return row
 
@@ -176,9 +174,88 @@ def run_sweep(
 
 
 def _run_local(points: Sequence[Point], workers: int, address: str | None) -> Iterator[dict[str, Any]]:
-    if workers == 1:
-        yield from (run_point(p) for p in points)
+    """Walks that share a model and a length run as batches on ``workers`` threads in this process; the others on
+    a pool of ``workers`` processes (or here, with one worker or one point)."""
+    batches, alone = _batches(points, workers)
+    for batch in batches:
+        yield from run_batch(batch, workers)
+    if workers == 1 or len(alone) == 1:
+        yield from (run_point(p) for p in alone)
         return
+    yield from _run_pool(alone, workers)
+
+
+def _batches(points: Sequence[Point], workers: int) -> tuple[list[list[Point]], list[Point]]:
+    """Points in batches of one :class:`~hexgait.physics.batch.BatchKey` (each at most :data:`_BATCH_PER_WORKER`
+    points a worker), and the points that run alone: with a fixed gait of their own, or a settings error (which
+    their row reports)."""
+    if workers < 2 or len(points) < 2:
+        return [], list(points)
+    from hexgait.physics.batch import batch_key
+
+    groups: dict[Any, list[Point]] = {}
+    alone = []
+    for point in points:
+        try:
+            settings = walk_settings(point.params)
+            key = (point.robot, batch_key(settings))
+        except Exception:  # its own row says what is wrong
+            alone.append(point)
+            continue
+        if settings.controller != "fixed":
+            alone.append(point)
+            continue
+        groups.setdefault(key, []).append(point)
+    size = _BATCH_PER_WORKER * workers
+    batches: list[list[Point]] = []
+    for group in groups.values():
+        if len(group) < 2:
+            alone.extend(group)
+            continue
+        batches.extend(group[i : i + size] for i in range(0, len(group), size))
+    return batches, alone
+
+
+def run_batch(points: Sequence[Point], threads: int) -> Iterator[dict[str, Any]]:
+    """Simulate points that share a model together (:func:`~hexgait.physics.batch.simulate_batch`) and return
+    their rows, each as :func:`run_point` would give it."""
+    from hexgait.metrics import compute_metrics
+    from hexgait.physics.batch import simulate_batch
+
+    started = time.perf_counter()
+    robot = _robot(points[0].robot)
+    settings = [walk_settings(p.params) for p in points]
+    simulations = simulate_batch(robot, settings, threads)
+    share = (time.perf_counter() - started) / len(points)
+    for point, walk, simulation in zip(points, settings, simulations, strict=True):
+        row: dict[str, Any] = {
+            "key": point.key,
+            "hexgait_version": __version__,
+            "source_fingerprint": source_fingerprint(),
+            "robot": robot.name,
+            **effective_parameters(point.params),
+        }
+        if isinstance(simulation, Exception):
+            row.update(_failure(simulation))
+        else:
+            row.update(compute_metrics(simulation.recording, robot, walk.gait).as_dict())
+            row.update(simulation.statistics.as_dict())
+            row["status"], row["error"] = "ok", None
+        row["point_wall_time_s"] = share
+        yield row
+
+
+def _failure(exc: Exception) -> dict[str, Any]:
+    """The status and error of a point that raised: a user's mistake by its message, anything else by its type and
+    where it came from."""
+    if isinstance(exc, HexgaitError):
+        return {"status": "failed", "error": str(exc)}
+    where = traceback.extract_tb(exc.__traceback__)
+    name = where[-1].name if where else "?"
+    return {"status": "failed", "error": f"{type(exc).__name__}: {exc} ({name})"}
+
+
+def _run_pool(points: Sequence[Point], workers: int) -> Iterator[dict[str, Any]]:
     pending = list(points)
     tries: dict[str, int] = {}
     while pending:
