@@ -39,6 +39,14 @@ class LegGeometry:
             limits=robot.joint_limits(),
         )
 
+    def per_leg(self, values: np.ndarray, index: np.ndarray) -> np.ndarray | float:
+        """``values`` (6,), one per leg, for the legs of ``index``: the one value itself when every leg has it (no
+        gathering of a million copies), else gathered, shaped as ``index``."""
+        first = values[0]
+        if np.all(values == first):
+            return float(first)
+        return values[index]
+
     def indices(self, legs: int | str | np.ndarray | list[int] | list[str] | None) -> np.ndarray:
         """Leg indices from leg names or indices (any shape); ``None`` means all six legs, shape (6,)."""
         if legs is None:

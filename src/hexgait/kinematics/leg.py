@@ -31,7 +31,7 @@ KNEE_DOWN: Literal[2] = 2
 """Solution 2 of the paper (Eqs. 11, 12): the mirror configuration, knee below the femur–ankle line."""
 
 JOINT_SYMBOLS = ("coxa q1", "femur q2", "tibia q3", "tarsus q4")
-_REACH_TOLERANCE = 1e-12  # m: rounding, not a margin; anything further out is refused
+_COSINE_TOLERANCE = 1e-12  # on the knee's cosine: rounding, not a margin; anything further out is refused
 
 
 def inverse_kinematics(
@@ -60,35 +60,48 @@ def inverse_kinematics(
     """
     if solution not in (KNEE_UP, KNEE_DOWN):
         raise ValueError(f"solution must be {KNEE_UP} or {KNEE_DOWN}, got {solution!r}")
-    points = np.asarray(points, dtype=float)
-    index = np.broadcast_to(geometry.indices(legs), points.shape[:-1])
-    lengths = geometry.lengths[index]
-    coxa, femur, tibia, tarsus = (lengths[..., k] for k in range(4))
-    x, y, z = points[..., 0], points[..., 1], points[..., 2]
-
-    q1 = np.arctan2(y, x)  # Eq. 2
-    horizontal = np.hypot(x, y)  # L0, Eq. 3
-    # The tarsus hangs vertically, so the ankle sits a tarsus length above the foot.
-    forward = horizontal - coxa  # L1: femur axis to ankle, horizontally
-    rise = z + tarsus  # femur axis to ankle, vertically
+    shape = np.shape(points)[:-1]
+    points = np.asarray(points, dtype=float).reshape(-1, 3)  # one flat batch; the result takes the input's shape
+    index = np.broadcast_to(geometry.indices(legs), shape).reshape(-1)
+    coxa, femur, tibia, tarsus = (geometry.per_leg(geometry.lengths[:, k], index) for k in range(4))
+    x, y, z = points[:, 0], points[:, 1], points[:, 2]
+    # The four angles are computed in rows of one array (fewer temporaries: this runs millions of times a second).
+    q = np.empty((4, len(points)))
+    np.arctan2(y, x, out=q[0])  # Eq. 2
+    forward = np.hypot(x, y)  # L0, Eq. 3
+    forward -= coxa  # L1: femur axis to ankle, horizontally
+    rise = z + tarsus  # the tarsus hangs vertically, so the ankle sits a tarsus length above the foot
     span = np.hypot(forward, rise)  # L2, Eq. 4
-    _check_reach(points, index, geometry, span, femur, tibia)
-
+    span_squared = span * span
+    # The knee's interior angle β (Eq. 9), by the law of cosines: its cosine outside [−1, 1] is out of reach.
+    knee = femur * femur + tibia * tibia
+    knee -= span_squared
+    knee /= 2.0 * femur * tibia
+    if not np.all(np.abs(knee) <= 1.0 + _COSINE_TOLERANCE):  # NaN fails the test too
+        _refuse_reach(points, index, geometry, span)
+    np.clip(knee, -1.0, 1.0, out=knee)
+    np.arccos(knee, out=knee)
+    # α2 (Eq. 7): the angle between the femur and the femur-to-ankle line.
+    alpha2 = span_squared + femur * femur
+    alpha2 -= tibia * tibia
+    alpha2 /= 2.0 * span * femur
+    np.clip(alpha2, -1.0, 1.0, out=alpha2)  # the clip only absorbs rounding: reach was checked
+    np.arccos(alpha2, out=alpha2)
     # Angle of the femur-to-ankle line below the horizontal: π/2 − α1 of Eq. 5, valid in every quadrant.
-    depression = np.arctan2(-rise, forward)
-    alpha2 = _law_of_cosines(tibia, span, femur)  # Eq. 7: angle between femur and the femur-to-ankle line
-    knee = _law_of_cosines(span, femur, tibia)  # Eq. 9: the knee's interior angle β
+    np.arctan2(-rise, forward, out=q[1])
     if solution == KNEE_UP:
-        q2 = depression - alpha2  # Eq. 8
-        q3 = np.pi - knee  # Eq. 10
+        q[1] -= alpha2  # Eq. 8
+        np.subtract(np.pi, knee, out=q[2])  # Eq. 10
     else:
-        q2 = depression + alpha2  # Eq. 11
-        q3 = -(np.pi - knee)  # Eq. 12
-    q4 = np.pi / 2 - q2 - q3  # Eq. 13: tarsus parallel to z
-    q = _wrap(np.stack([q1, q2, q3, q4], axis=-1))
+        q[1] += alpha2  # Eq. 11
+        np.subtract(knee, np.pi, out=q[2])  # Eq. 12
+    np.subtract(np.pi / 2, q[1], out=q[3])
+    q[3] -= q[2]  # Eq. 13: tarsus parallel to z
+    _wrap(q)
+    angles = q.T
     if check_limits:
-        _check_limits(points, index, geometry, q)
-    return q
+        _check_limits(points, index, geometry, angles)
+    return angles.reshape(*shape, 4)
 
 
 def forward_kinematics(q: np.ndarray, geometry: LegGeometry, legs: np.ndarray | int | str | None = None) -> np.ndarray:
@@ -114,31 +127,23 @@ def joint_positions(q: np.ndarray, geometry: LegGeometry, legs: np.ndarray | int
     return np.stack([r * c, r * s, z], axis=-1)
 
 
-def _law_of_cosines(opposite: np.ndarray, side_a: np.ndarray, side_b: np.ndarray) -> np.ndarray:
-    """The angle between sides a and b of a triangle, facing ``opposite``."""
-    cosine = (side_a**2 + side_b**2 - opposite**2) / (2.0 * side_a * side_b)
-    return np.arccos(np.clip(cosine, -1.0, 1.0))  # the clip only absorbs rounding: reach was checked
+def _wrap(q: np.ndarray) -> None:
+    """Wrap the rows of (q1, q2, q3, q4) to (−π, π] in place: q1 comes from atan2 (only −π needs turning), q3 lies in
+    [−π, π] by construction; q2 and q4 may be up to a turn outside."""
+    q[0][q[0] == -np.pi] = np.pi
+    q[2][q[2] == -np.pi] = np.pi
+    for row in (q[1], q[3]):
+        row[row > np.pi] -= 2.0 * np.pi
+        row[row <= -np.pi] += 2.0 * np.pi
 
 
-def _wrap(angle: np.ndarray) -> np.ndarray:
-    wrapped = np.mod(angle + np.pi, 2.0 * np.pi) - np.pi
-    return np.where(wrapped == -np.pi, np.pi, wrapped)
-
-
-def _check_reach(
-    points: np.ndarray,
-    index: np.ndarray,
-    geometry: LegGeometry,
-    span: np.ndarray,
-    femur: np.ndarray,
-    tibia: np.ndarray,
-) -> None:
-    nearest = np.maximum(np.abs(femur - tibia), _REACH_TOLERANCE)
-    farthest = femur + tibia
-    bad = (span < nearest - _REACH_TOLERANCE) | (span > farthest + _REACH_TOLERANCE) | ~np.isfinite(span)
-    if not np.any(bad):
-        return
-    first = tuple(np.argwhere(bad)[0])
+def _refuse_reach(points: np.ndarray, index: np.ndarray, geometry: LegGeometry, span: np.ndarray) -> None:
+    """Name the first target the femur and tibia cannot reach (``span``: its ankle's distance from the femur
+    axis)."""
+    femur, tibia = geometry.lengths[index, 1], geometry.lengths[index, 2]
+    nearest, farthest = np.abs(femur - tibia), femur + tibia
+    cosine = (femur * femur + tibia * tibia - span * span) / (2.0 * femur * tibia)
+    first = tuple(np.argwhere(~(np.abs(cosine) <= 1.0 + _COSINE_TOLERANCE))[0])
     raise UnreachableError(
         f"leg {geometry.names[index[first]]}: foot target {_format_point(points[first])} m (leg frame) "
         f"is out of reach: its ankle is {span[first]:.4f} m from the femur axis, and the femur and tibia "
@@ -147,10 +152,18 @@ def _check_reach(
 
 
 def _check_limits(points: np.ndarray, index: np.ndarray, geometry: LegGeometry, q: np.ndarray) -> None:
+    for joint in range(4):
+        low = geometry.per_leg(geometry.limits[:, joint, 0], index)
+        high = geometry.per_leg(geometry.limits[:, joint, 1], index)
+        angle = q[..., joint]
+        if np.any(angle < low) or np.any(angle > high):
+            _refuse_limit(points, index, geometry, q)
+
+
+def _refuse_limit(points: np.ndarray, index: np.ndarray, geometry: LegGeometry, q: np.ndarray) -> None:
+    """Name the first target whose angles leave a joint's limits."""
     limits = geometry.limits[index]
     outside = (q < limits[..., 0]) | (q > limits[..., 1])
-    if not np.any(outside):
-        return
     *where, joint = tuple(np.argwhere(outside)[0])
     first = tuple(where)
     low, high = limits[first][joint]
