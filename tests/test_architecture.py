@@ -15,6 +15,8 @@ or above):
  9. metrics                          — what a recording is judged by
 10. walk                             — physics then metrics
 11. plots                            — figures
+11.5 replay                          — a recording's video and figure again, without re-simulating
+11.7 viewer                          — a recording (or a walk being simulated) in the browser
 12. studies                          — sweeps, the store, the paper's studies, the report
 13. cli                              — the command line, a thin shell
 """
@@ -50,6 +52,8 @@ LAYERS = {
     "metrics": 9,
     "walk": 10,
     "plots": 11,
+    "replay": 11.5,
+    "viewer": 11.7,
     "studies": 12,
     "cli": 13,
     "__main__": 14,

@@ -13,6 +13,7 @@ from hexgait.cli.arguments import add_json_option, add_robot_option
 from hexgait.cli.gait import add_gait_options, gait_options
 from hexgait.cli.options import add_parameter_options, parameter_options
 from hexgait.cli.output import emit_json
+from hexgait.cli.serve import add_live_options, live_view
 from hexgait.controllers.fixed import FixedGait
 from hexgait.description import load_robot
 from hexgait.errors import HexgaitError
@@ -30,6 +31,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     walk.add_argument("--video", metavar="FILE.mp4", help="render the walk off-screen, camera following the robot")
     walk.add_argument("--plot", metavar="PNG", help="plot power, torques and the body path")
     walk.add_argument("--view", action="store_true", help="replay the walk in MuJoCo's viewer (needs a display)")
+    add_live_options(walk)
     add_robot_option(walk)
     add_json_option(walk)
     walk.set_defaults(handler=run_walk)
@@ -84,7 +86,8 @@ def run_walk(args: argparse.Namespace) -> None:
         check_offscreen_gl()  # before the physics, not after it
     from hexgait.walk import simulate_walk
 
-    result = simulate_walk(robot, settings, progress=_progress("simulating"))
+    with live_view(args, robot, settings) as live:  # --serve: the browser viewer, fed as the walk is simulated
+        result = simulate_walk(robot, settings, progress=_progress("simulating"))
     if args.record:
         from hexgait.recording import save_recording
 
@@ -112,6 +115,8 @@ def run_walk(args: argparse.Namespace) -> None:
         from hexgait.physics.viewer import view
 
         view(result.scene, result.recording)
+    if live is not None:
+        live.serve_until_interrupted()
 
 
 def run_model(args: argparse.Namespace) -> None:
