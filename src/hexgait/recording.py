@@ -7,6 +7,7 @@ can measure at the control rate, under the same names, and leaves the rest ``Non
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -82,6 +83,14 @@ class Recording:
     body_ground_contacts: np.ndarray | None = None
     qpos: np.ndarray | None = None
     goal_ticks: np.ndarray | None = None
+
+    def frame_rows(self, fps: float) -> np.ndarray:
+        """The samples to show at ``fps`` frames per second: the one nearest each time k / fps of the recording, so
+        that the frames last what the recording does; every sample of a recording sampled no faster than that."""
+        if self.dt * fps >= 1.0:
+            return np.arange(len(self.t))
+        frames = max(1, math.floor(len(self.t) * self.dt * fps))
+        return np.minimum(len(self.t) - 1, np.rint(np.arange(frames) / fps / self.dt).astype(int))
 
     @property
     def steps_per_tick(self) -> int:

@@ -11,7 +11,7 @@ from hexgait.controllers.base import Controller
 from hexgait.description import RobotDescription
 from hexgait.metrics import Metrics, compute_metrics
 from hexgait.physics.model import Scene
-from hexgait.physics.simulation import simulate
+from hexgait.physics.simulation import Chunk, simulate
 from hexgait.recording import Recording
 from hexgait.run_statistics import RunStatistics
 from hexgait.settings import WalkSettings
@@ -37,10 +37,12 @@ def simulate_walk(
     settings: WalkSettings | None = None,
     controller: Controller | None = None,
     progress: Callable[[float], None] | None = None,
+    on_chunk: Chunk | None = None,
+    chunk_ticks: int | None = None,
 ) -> WalkResult:
     """Stand the robot on the terrain, let it settle, walk it, and measure it (see
-    :func:`hexgait.physics.simulation.simulate`). Parameters the robot cannot follow (a foot out of reach, a joint
-    limit) are refused before any physics runs."""
-    simulation = simulate(robot, settings, controller, progress)
+    :func:`hexgait.physics.simulation.simulate`, which also explains ``on_chunk`` and ``chunk_ticks``). Parameters
+    the robot cannot follow (a foot out of reach, a joint limit) are refused before any physics runs."""
+    simulation = simulate(robot, settings, controller, progress, on_chunk, chunk_ticks)
     metrics = compute_metrics(simulation.recording, robot, simulation.settings.gait)
     return WalkResult(metrics, simulation.recording, simulation.statistics, simulation.scene, simulation.settings)

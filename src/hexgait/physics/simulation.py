@@ -114,15 +114,23 @@ class PhysicsSession:
         return observation(self.scene, self.sensordata, tick, self.settings.gait.rate)
 
 
+Chunk = Callable[["PhysicsSession", int, np.ndarray, np.ndarray, np.ndarray], None]
+"""Called after each rollout: (session, first tick counted from settling, targets (ticks, 24), sensordata, qpos)."""
+
+
 def simulate(
     robot: RobotDescription,
     settings: WalkSettings | None = None,
     controller: Controller | None = None,
     progress: Callable[[float], None] | None = None,
+    on_chunk: Chunk | None = None,
+    chunk_ticks: int | None = None,
 ) -> Simulation:
     """Stand the robot on the terrain, let it settle, and walk it with ``controller`` (default: the one the
     settings name, for their gait; a controller given walks its own gait, which replaces the settings');
-    ``progress`` is called with the fraction of simulated time done."""
+    ``progress`` is called with the fraction of simulated time done, ``on_chunk`` with each rollout's data (a live
+    view); ``chunk_ticks`` bounds a rollout's length (which changes nothing of the walk: the solver's warm start
+    passes from one rollout to the next)."""
     settings = settings or WalkSettings()
     if controller is None:
         controller = make_controller(settings.controller, robot, settings.gait)
@@ -150,9 +158,11 @@ def simulate(
     started = time.perf_counter()
     with PhysicsSession(robot, settings) as session:
         session.place(stance)
-        for first, commands in _chunks(controller, plan, stance, settle_ticks, gait_ticks, session):
+        for first, commands in _chunks(controller, plan, stance, settle_ticks, gait_ticks, session, chunk_ticks):
             q = np.stack([c.q.reshape(24) for c in commands])
             sensors, positions = session.advance(q, first)
+            if on_chunk is not None:
+                on_chunk(session, first, q, sensors, positions)
             sensordata.append(sensors)
             qpos.append(positions)
             targets.append(q)
@@ -182,12 +192,13 @@ def _chunks(
     settle_ticks: int,
     gait_ticks: int,
     session: PhysicsSession,
+    chunk_ticks: int | None,
 ) -> Iterator[tuple[int, list[Command]]]:
-    """(first tick, commands) of each rollout call: the settling, then a gait cycle at a time from a plan, or a tick
-    at a time from the controller, observing the sensors of the tick before."""
-    if settle_ticks:
-        yield 0, [stance] * settle_ticks
-    cycle = controller.gait.ticks_per_cycle
+    """(first tick, commands) of each rollout call: the settling, then a gait cycle (at most ``chunk_ticks``) at a
+    time from a plan, or a tick at a time from the controller, observing the sensors of the tick before."""
+    cycle = min(controller.gait.ticks_per_cycle, chunk_ticks or controller.gait.ticks_per_cycle)
+    for first in range(0, settle_ticks, cycle):
+        yield first, [stance] * min(cycle, settle_ticks - first)
     if plan is not None:
         for first in range(0, gait_ticks, cycle):
             last = min(first + cycle, gait_ticks)
