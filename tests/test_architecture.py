@@ -14,7 +14,7 @@ or above):
  8. physics, hardware                — the two drivers of a controller: MuJoCo, the servo bus
  9. metrics                          — what a recording is judged by
 10. walk                             — physics then metrics
-11. plots                            — figures
+11. plots, envs                      — figures; the Gymnasium environment (physics, controllers and metrics)
 12. studies                          — sweeps, the store, the paper's studies, the report
 13. cli                              — the command line, a thin shell
 """
@@ -50,6 +50,7 @@ LAYERS = {
     "metrics": 9,
     "walk": 10,
     "plots": 11,
+    "envs": 11,
     "studies": 12,
     "cli": 13,
     "__main__": 14,
