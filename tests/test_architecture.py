@@ -14,7 +14,7 @@ or above):
  8. physics, hardware                — the two drivers of a controller: MuJoCo, the servo bus
  9. metrics                          — what a recording is judged by
 10. walk                             — physics then metrics
-11. plots                            — figures
+11. plots, envs                      — figures; the Gymnasium environment (physics, controllers and metrics)
 11.5 replay                          — a recording's video and figure again, without re-simulating
 11.7 viewer                          — a recording (or a walk being simulated) in the browser
 12. studies                          — sweeps, the store, the paper's studies, the report
@@ -54,6 +54,7 @@ LAYERS = {
     "metrics": 9,
     "walk": 10,
     "plots": 11,
+    "envs": 11,
     "replay": 11.5,
     "viewer": 11.7,
     "studies": 12,
