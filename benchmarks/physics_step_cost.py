@@ -18,9 +18,11 @@ import mujoco
 import numpy as np
 
 import hexgait
+from hexgait.controllers.fixed import FixedGait
 from hexgait.description import RobotDescription
-from hexgait.gait import GaitGenerator
-from hexgait.simulation import WalkResult, WalkSettings, _place_standing, simulate_walk
+from hexgait.physics.simulation import place_standing
+from hexgait.settings import WalkSettings
+from hexgait.walk import WalkResult, simulate_walk
 
 
 def main() -> None:
@@ -30,46 +32,47 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
     robot = hexgait.load_robot()
-    settings = WalkSettings(servo_model=args.servo, cycles=args.cycles)
+    settings = WalkSettings(servo=args.servo, cycles=args.cycles)
 
     walk_costs, bare_costs = [], []
     for _ in range(args.repeats):
         result = simulate_walk(robot, settings)
-        walk_costs.append(result.metrics.wall_time_s / result.metrics.physics_steps)
-        bare_costs.append(_bare_cost(result, settings, robot))
+        walk_costs.append(result.statistics.wall_time_s / result.statistics.physics_steps)
+        bare_costs.append(_bare_cost(result, robot))
     walk, bare = min(walk_costs), min(bare_costs)
-    m = result.metrics
+    statistics = result.statistics
     print(
-        f"servo {args.servo}, timestep {settings.physics_timestep * 1000:g} ms, {m.physics_steps} steps per run, "
-        f"best of {args.repeats}"
+        f"servo {args.servo}, timestep {settings.physics_timestep * 1000:g} ms, "
+        f"{statistics.physics_steps} steps per run, best of {args.repeats}"
     )
     print(
         f"  hexgait walk: {walk * 1e6:.2f} µs per physics step "
-        f"(real-time factor {m.sim_time_s / (walk * m.physics_steps):.1f})"
+        f"(real-time factor {statistics.sim_time_s / (walk * statistics.physics_steps):.1f})"
     )
     print(f"  bare mj_step: {bare * 1e6:.2f} µs per physics step")
     print(f"  ratio bare / walk = {bare / walk:.3f}")
 
 
-def _bare_cost(result: WalkResult, settings: WalkSettings, robot: RobotDescription) -> float:
+def _bare_cost(result: WalkResult, robot: RobotDescription) -> float:
+    settings = result.settings
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "scene.xml"
         result.scene.export(path)
         model = mujoco.MjModel.from_xml_path(str(path))
     data = mujoco.MjData(model)
-    generator = GaitGenerator(robot, settings.gait)
-    stance = generator.standing_stance()
-    _place_standing(result.scene, data, stance.q, settings.gait.body_height, settings.heading, generator.home)
-    targets = [stance.q.ravel()] * settings.settle_ticks + [
-        generator.step().q.ravel() for _ in range(settings.walk_ticks)
-    ]
+    controller = FixedGait(robot, settings.gait)
+    stance = controller.stance()
+    place_standing(result.scene, data, stance, settings.heading)
+    plan = controller.plan(settings.warmup_ticks + settings.walk_ticks)
+    targets = [stance.q.reshape(24)] * settings.settle_ticks + [q.reshape(24) for q in plan.q]
     steps = settings.steps_per_tick
     start = time.perf_counter()
     for target in targets:
         data.ctrl[:] = target
         mujoco.mj_step(model, data, nstep=steps)
     elapsed = time.perf_counter() - start
-    assert np.all(np.isfinite(data.qpos))
+    if not np.all(np.isfinite(data.qpos)):
+        raise SystemExit("error: the bare run diverged")
     return elapsed / (len(targets) * steps)
 
 

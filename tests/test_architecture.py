@@ -27,6 +27,8 @@ import sys
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import hexgait
 
@@ -171,3 +173,25 @@ def test_the_parameter_table_in_the_docs_is_the_registry():
 
     docs = (Path(__file__).parents[1] / "docs" / "parameters.md").read_text(encoding="utf-8")
     assert markdown_table() in docs, "docs/parameters.md is stale: regenerate it with python -m hexgait.parameters"
+
+
+@given(
+    st.fixed_dictionaries(
+        {},
+        optional={
+            "gait": st.sampled_from(["wave", "tripod"]),
+            "speed": st.floats(0.001, 0.03),
+            "body_height": st.floats(0.05, 0.08),
+            "duration": st.floats(0.5, 10.0).map(lambda s: round(s * 20) / 20),
+            "timestep": st.sampled_from([0.0005, 0.001, 0.00125]),
+            "terrain": st.sampled_from(["flat", "slope:12.5", "rough:0.02:7"]),
+            "warmup_cycles": st.integers(0, 3),
+        },
+    )
+)
+@settings(max_examples=50, deadline=None)
+def test_the_effective_parameters_of_a_walk_rebuild_its_settings(params):
+    from hexgait.scenario import effective_parameters
+
+    effective = effective_parameters(params)
+    assert effective_parameters(effective) == effective

@@ -57,7 +57,7 @@ def read_recording(path: Path) -> RecordedWalk:
         raise HexgaitError(f"{path}: not a hexgait recording (no robot description or source in its metadata)")
     try:
         robot = recorded_robot(meta)
-        settings = walk_settings({k: v for k, v in meta.get("settings", {}).items() if v is not None})
+        settings = walk_settings(meta.get("settings", {}))
     except (json.JSONDecodeError, AttributeError) as exc:
         raise HexgaitError(f"{path}: its metadata cannot be read ({exc})") from None
     except HexgaitError as exc:

@@ -48,9 +48,10 @@ def gait_parameters(params: Mapping[str, Any]) -> GaitParameters:
 
 
 def walk_settings(params: Mapping[str, Any], accuracy_checked: bool = True) -> WalkSettings:
-    """The WalkSettings of a scenario; parameters not given take their defaults. A physics step so coarse that the
-    servo law's metrics cannot be right is refused unless ``accuracy_checked`` is off (a convergence study)."""
-    p = {name: coerce(name, value) for name, value in params.items()}
+    """The WalkSettings of a scenario; parameters not given (or given as None, as :func:`effective_parameters`
+    writes the unset ones) take their defaults. A physics step so coarse that the servo law's metrics cannot be
+    right is refused unless ``accuracy_checked`` is off (a convergence study)."""
+    p = {name: coerce(name, value) for name, value in params.items() if value is not None}
     if "cycles" in p and "duration" in p:
         raise HexgaitError("give cycles or duration, not both")
     if accuracy_checked and "timestep" in p:
