@@ -4,7 +4,7 @@ Every function is vectorised with NumPy over any batch of points and legs: ``poi
 ``legs`` (leg indices in :data:`hexgait.LEG_NAMES` order) broadcasts against ``points.shape[:-1]``.
 """
 
-from hexgait.kinematics.frames import body_to_leg, leg_to_body, leg_transforms
+from hexgait.kinematics.frames import body_to_leg, leg_to_body, leg_transforms, leg_vectors_to_body
 from hexgait.kinematics.geometry import LegGeometry
 from hexgait.kinematics.leg import (
     KNEE_DOWN,
@@ -27,4 +27,5 @@ __all__ = [
     "joint_positions",
     "leg_to_body",
     "leg_transforms",
+    "leg_vectors_to_body",
 ]

@@ -41,6 +41,15 @@ def body_to_leg(points: np.ndarray, geometry: LegGeometry, legs: np.ndarray | No
     return np.einsum("...ji,...j->...i", rotation, points - offset)
 
 
+def leg_vectors_to_body(vectors: np.ndarray, geometry: LegGeometry) -> np.ndarray:
+    """Vectors (a force, a velocity) given in each leg's frame, (..., 6, 3), turned into the body frame (Eq. 1's
+    rotation, without its translation)."""
+    vectors = np.asarray(vectors, dtype=float)
+    c, s = np.cos(geometry.yaw), np.sin(geometry.yaw)
+    x, y = vectors[..., 0], vectors[..., 1]
+    return np.stack([c * x - s * y, s * x + c * y, vectors[..., 2]], axis=-1)
+
+
 def _rotation_and_offset(geometry: LegGeometry, index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     # The rotation and translation blocks of T_0,i; applying them directly avoids 4-vectors in the batch.
     yaw = geometry.yaw[index]
