@@ -13,11 +13,12 @@ from collections.abc import Callable
 from dataclasses import dataclass, fields
 from typing import Any
 
+from hexgait.controllers.reflexes import PIECES, disabled_text
 from hexgait.controllers.registry import CONTROLLERS
 from hexgait.errors import HexgaitError, UnknownNameError
 from hexgait.gait import GAIT_NAMES, GaitParameters
 from hexgait.servos.registry import SERVO_LAWS
-from hexgait.settings import WalkSettings
+from hexgait.settings import SENSING_MODES, WalkSettings
 
 GROUPS = {
     "gait": "gait (SI units)",
@@ -311,6 +312,57 @@ _PARAMETERS = [
         _field("controller"),
         "controller",
         choices=lambda: tuple(CONTROLLERS),
+    ),
+    Parameter(
+        "reactive_disable",
+        str,
+        "—",
+        f"pieces of the reactive controller switched off, comma-separated: {', '.join(PIECES)} (docs/reactive.md)",
+        "physics",
+        lambda s: disabled_text(s.reactive_disable),
+    ),
+    Parameter(
+        "sensing",
+        str,
+        "—",
+        "foot forces a controller gets: ideal foot sensors, or estimated from the joint torques",
+        "physics",
+        _field("sensing"),
+        "sensing",
+        choices=lambda: SENSING_MODES,
+    ),
+    Parameter(
+        "sensor_delay",
+        float,
+        "s",
+        "age of every reading a controller gets (a whole number of physics steps)",
+        "physics",
+        _field("sensor_delay"),
+        "sensor_delay",
+        low=0.0,
+        high=0.5,
+    ),
+    Parameter(
+        "sensor_noise",
+        float,
+        "—",
+        "sensor noise, in multiples of each sensor's nominal noise (docs/reactive.md)",
+        "physics",
+        _field("sensor_noise"),
+        "sensor_noise",
+        low=0.0,
+        high=100.0,
+    ),
+    Parameter(
+        "sensor_seed",
+        int,
+        "—",
+        "seed of the sensor noise",
+        "physics",
+        _field("sensor_seed"),
+        "sensor_seed",
+        low=0,
+        high=2**32 - 1,
     ),
     Parameter(
         "timestep",

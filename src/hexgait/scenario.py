@@ -13,6 +13,7 @@ from collections.abc import Mapping
 from dataclasses import replace
 from typing import Any
 
+from hexgait.controllers.reflexes import disabled_text, parse_disabled
 from hexgait.description import LEG_NAMES
 from hexgait.errors import HexgaitError
 from hexgait.gait import GaitParameters, custom_pattern, named_pattern
@@ -57,11 +58,18 @@ def walk_settings(params: Mapping[str, Any], accuracy_checked: bool = True) -> W
     if accuracy_checked and "timestep" in p:
         _check_accuracy(p["timestep"], p.get("servo", _DEFAULTS.servo))
     terrain = parse_terrain(_terrain_string(p), p.get("grid_spacing", _DEFAULTS.terrain.grid_spacing))
+    disabled = parse_disabled(p.get("reactive_disable", ""))
+    if disabled and p.get("controller", _DEFAULTS.controller) != "reactive":
+        raise HexgaitError(
+            f"reactive_disable = {disabled_text(disabled)!r}: switches off pieces of the reactive controller; "
+            "give controller reactive"
+        )
     return replace(
         _DEFAULTS,
         gait=gait_parameters(p),
         terrain=terrain,
         heading=math.radians(p.get("heading_deg", 0.0)),
+        reactive_disable=disabled,
         **_direct(p, ""),
     )
 

@@ -11,33 +11,45 @@ from hexgait.servos.registry import servo_law_class
 from hexgait.terrain import Terrain, parse_terrain
 
 DEFAULT_SETTLE_TIME = 1.0  # s of standing before the gait starts
+SENSING_MODES = ("ideal", "estimated")
+"""Where a controller's foot forces come from: the feet's own sensors, or the joint torques (docs/reactive.md)."""
 
 
 @dataclass(frozen=True)
 class WalkSettings:
     """Everything a walk needs besides the robot. Defaults are the paper's.
 
-    ==============  ======  ==================  ====================================================
-    field           unit    default             meaning
-    ==============  ======  ==================  ====================================================
-    gait            —       GaitParameters()    gait and stance (wave, 10 mm/s, T = 6 s, h = 62.5 mm)
-    terrain         —       flat                the ground (:mod:`hexgait.terrain`)
-    servo           —       coppeliasim         the servo law (:mod:`hexgait.servos`)
-    controller      —       fixed               the controller (:mod:`hexgait.controllers`)
-    friction        —       1.0                 Coulomb friction μ, robot on ground
-    timestep        s       None                physics step; None: the servo law's default
-    cycles          —       1                   gait cycles measured (ignored if duration is set)
-    duration        s       None                measured time instead of whole cycles
-    warmup_cycles   —       0                   gait cycles walked before the measured window
-    heading         rad     0.0                 start heading; on a slope 0 faces uphill
-    settle_time     s       1.0                 standing time before the gait starts
-    ==============  ======  ==================  ====================================================
+    ================  ======  ==================  ====================================================
+    field             unit    default             meaning
+    ================  ======  ==================  ====================================================
+    gait              —       GaitParameters()    gait and stance (wave, 10 mm/s, T = 6 s, h = 62.5 mm)
+    terrain           —       flat                the ground (:mod:`hexgait.terrain`)
+    servo             —       coppeliasim         the servo law (:mod:`hexgait.servos`)
+    controller        —       fixed               the controller (:mod:`hexgait.controllers`)
+    reactive_disable  —       none                pieces of the reactive controller switched off
+    sensing           —       ideal               foot forces: ideal sensors, or estimated from the torques
+    sensor_delay      s       0.0                 age of every reading a controller gets
+    sensor_noise      —       0.0                 sensor noise, in multiples of each sensor's nominal noise
+    sensor_seed       —       0                   seed of the sensor noise
+    friction          —       1.0                 Coulomb friction μ, robot on ground
+    timestep          s       None                physics step; None: the servo law's default
+    cycles            —       1                   gait cycles measured (ignored if duration is set)
+    duration          s       None                measured time instead of whole cycles
+    warmup_cycles     —       0                   gait cycles walked before the measured window
+    heading           rad     0.0                 start heading; on a slope 0 faces uphill
+    settle_time       s       1.0                 standing time before the gait starts
+    ================  ======  ==================  ====================================================
     """
 
     gait: GaitParameters = field(default_factory=GaitParameters)
     terrain: Terrain = field(default_factory=lambda: parse_terrain("flat"))
     servo: str = "coppeliasim"
     controller: str = "fixed"
+    reactive_disable: frozenset[str] = frozenset()
+    sensing: str = "ideal"
+    sensor_delay: float = 0.0
+    sensor_noise: float = 0.0
+    sensor_seed: int = 0
     friction: float = 1.0
     timestep: float | None = None
     cycles: int = 1
@@ -71,6 +83,11 @@ class WalkSettings:
         """Control ticks of standing before the walk."""
         rate = self.gait.rate
         return whole_ticks(self.settle_time * rate, f"settle time {self.settle_time:g} s × rate {rate:g} Hz")
+
+    @property
+    def senses_ideally(self) -> bool:
+        """Whether a controller is told the simulation's own sensors: ideal foot sensors, no delay, no noise."""
+        return self.sensing == "ideal" and self.sensor_delay == 0.0 and self.sensor_noise == 0.0
 
     @property
     def steps_per_tick(self) -> int:

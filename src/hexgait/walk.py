@@ -4,7 +4,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from hexgait.controllers.base import Controller
@@ -19,17 +19,29 @@ from hexgait.settings import WalkSettings
 
 @dataclass(frozen=True, eq=False)
 class WalkResult:
-    """A finished walk: its metrics, its recording, what it cost, the scene it ran in and its settings."""
+    """A finished walk: its metrics, its recording, what it cost, the scene it ran in, its settings, and how many
+    times each reflex of its controller fired."""
 
     metrics: Metrics
     recording: Recording
     statistics: RunStatistics
     scene: Scene
     settings: WalkSettings
+    events: dict[str, int] = field(default_factory=dict)
+
+    def reflexes(self) -> dict[str, int]:
+        """The reflex counts as flat columns, ``reflex_NAME``: none for a controller without reflexes."""
+        return {f"reflex_{name}": count for name, count in self.events.items()}
 
     def summary(self) -> dict[str, Any]:
-        """The metrics, the run statistics and the measured window's warm-up: the document of `walk --json`."""
-        return {**self.metrics.as_dict(), **self.statistics.as_dict(), "warmup_cycles": self.settings.warmup_cycles}
+        """The metrics, the run statistics, the measured window's warm-up and the reflex counts: the document of
+        `walk --json`."""
+        return {
+            **self.metrics.as_dict(),
+            **self.statistics.as_dict(),
+            "warmup_cycles": self.settings.warmup_cycles,
+            **self.reflexes(),
+        }
 
 
 def simulate_walk(
@@ -45,4 +57,6 @@ def simulate_walk(
     the robot cannot follow (a foot out of reach, a joint limit) are refused before any physics runs."""
     simulation = simulate(robot, settings, controller, progress, on_chunk, chunk_ticks)
     metrics = compute_metrics(simulation.recording, robot, simulation.settings.gait)
-    return WalkResult(metrics, simulation.recording, simulation.statistics, simulation.scene, simulation.settings)
+    return WalkResult(
+        metrics, simulation.recording, simulation.statistics, simulation.scene, simulation.settings, simulation.events
+    )

@@ -84,6 +84,11 @@ class Controller(ABC):
     def step(self, observation: Observation) -> Command:
         """The targets of this tick, from what the robot senses; then advance to the next tick."""
 
+    def events(self) -> dict[str, int]:
+        """How many times each of its reflexes fired since :meth:`reset`, by name; none for a controller without
+        reflexes."""
+        return {}
+
 
 class OpenLoopController(Controller):
     """A controller whose targets do not depend on what the robot senses: all of them are known in advance."""

@@ -6,6 +6,7 @@ import numpy as np
 
 from hexgait.controllers.base import Command, Observation, OpenLoopController, Plan
 from hexgait.description import RobotDescription
+from hexgait.errors import HexgaitError
 from hexgait.gait import GaitGenerator, GaitParameters
 
 
@@ -15,7 +16,12 @@ class FixedGait(OpenLoopController):
 
     name = "fixed"
 
-    def __init__(self, robot: RobotDescription, gait: GaitParameters) -> None:
+    def __init__(self, robot: RobotDescription, gait: GaitParameters, disabled: frozenset[str] = frozenset()) -> None:
+        if disabled:
+            raise HexgaitError(
+                f"the fixed gait has no reflexes to switch off ({', '.join(sorted(disabled))}); "
+                "--reactive-disable goes with --controller reactive"
+            )
         self.gait = gait
         self.generator = GaitGenerator(robot, gait)
 

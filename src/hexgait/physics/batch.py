@@ -24,7 +24,7 @@ from hexgait.controllers.registry import make_controller
 from hexgait.description import RobotDescription
 from hexgait.physics.model import build_scene
 from hexgait.physics.sensing import recording
-from hexgait.physics.simulation import _BYTES_PER_STEP, _STATE, Simulation, place_standing, simulate
+from hexgait.physics.simulation import _BYTES_PER_STEP, _STATE, Simulation, check_sensing, place_standing, simulate
 from hexgait.run_statistics import RunStatistics
 from hexgait.settings import WalkSettings
 
@@ -80,7 +80,8 @@ def simulate_batch(
     members, states, controls, plans = [], [], [], []
     for index, settings in enumerate(walks):
         try:
-            controller = make_controller(settings.controller, robot, settings.gait)
+            controller = make_controller(settings.controller, robot, settings.gait, settings.reactive_disable)
+            check_sensing(controller, settings)
             if not isinstance(controller, OpenLoopController):
                 raise ValueError(f"controller {settings.controller!r} is not open loop: it cannot be batched")
             stance, plan = controller.stance(), controller.plan(key.gait_ticks)

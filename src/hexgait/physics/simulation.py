@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import mujoco
 import numpy as np
@@ -34,7 +34,8 @@ from hexgait.controllers.registry import make_controller
 from hexgait.description import RobotDescription
 from hexgait.errors import HexgaitError
 from hexgait.physics.model import Scene, build_scene
-from hexgait.physics.sensing import observation, recording
+from hexgait.physics.sensing import recording
+from hexgait.physics.sensor_model import SensorModel
 from hexgait.recording import Recording
 from hexgait.run_statistics import RunStatistics
 from hexgait.settings import WalkSettings
@@ -53,12 +54,14 @@ class DivergenceError(HexgaitError):
 
 @dataclass(frozen=True, eq=False)
 class Simulation:
-    """A finished physics walk: the recording of its measured window, what it cost, and the scene it ran in."""
+    """A finished physics walk: the recording of its measured window, what it cost, the scene it ran in, and how
+    many times each of the controller's reflexes fired (:meth:`~hexgait.controllers.base.Controller.events`)."""
 
     recording: Recording
     statistics: RunStatistics
     scene: Scene
     settings: WalkSettings
+    events: dict[str, int] = field(default_factory=dict)
 
 
 class PhysicsSession:
@@ -77,6 +80,7 @@ class PhysicsSession:
         self.scene = build_scene(robot, settings.terrain, settings.servo, settings.friction, settings.physics_timestep)
         self.data = mujoco.MjData(self.scene.model)
         self.sensordata = self.data.sensordata.copy()
+        self.sensors = SensorModel(robot, self.scene, settings)
         self._state = np.empty(mujoco.mj_stateSize(self.scene.model, _STATE))
         self._runner = rollout.Rollout(nthread=0)
 
@@ -93,6 +97,7 @@ class PhysicsSession:
         """Set the robot down in ``stance`` (see :func:`place_standing`)."""
         place_standing(self.scene, self.data, stance, self.settings.heading)
         self.sensordata = self.data.sensordata.copy()
+        self.sensors.record(self.sensordata[None])
 
     def advance(self, targets: np.ndarray, first_tick: int) -> tuple[np.ndarray, np.ndarray]:
         """Hold each row of ``targets`` (ticks, 24) rad for a control tick; ``first_tick`` (counted from the start of
@@ -107,11 +112,13 @@ class PhysicsSession:
         mujoco.mj_setState(model, data, states[0, -1], _STATE)
         _check_divergence(model, data, states[0], first_tick, self.steps_per_tick, self.settings.gait.rate)
         self.sensordata = sensors[0, -1].copy()
+        self.sensors.record(sensors[0])
         return sensors[0], states[0, :, 1 : 1 + model.nq]
 
     def observe(self, tick: int) -> Observation:
-        """What the robot senses now, dated ``tick`` (counted from the start of the gait)."""
-        return observation(self.scene, self.sensordata, tick, self.settings.gait.rate)
+        """What the robot senses now, dated ``tick`` (counted from the start of the gait), as the settings' sensor
+        model tells it (:mod:`hexgait.physics.sensor_model`)."""
+        return self.sensors.observe(tick)
 
 
 Chunk = Callable[["PhysicsSession", int, np.ndarray, np.ndarray, np.ndarray], None]
@@ -133,9 +140,10 @@ def simulate(
     passes from one rollout to the next)."""
     settings = settings or WalkSettings()
     if controller is None:
-        controller = make_controller(settings.controller, robot, settings.gait)
+        controller = make_controller(settings.controller, robot, settings.gait, settings.reactive_disable)
     else:
         settings = replace(settings, gait=controller.gait)
+    check_sensing(controller, settings)
     gait = settings.gait
     walk_ticks, settle_ticks, steps = settings.walk_ticks, settings.settle_ticks, settings.steps_per_tick
     gait_ticks = settings.warmup_ticks + walk_ticks
@@ -182,7 +190,17 @@ def simulate(
         np.repeat(np.concatenate(planned), steps, axis=0)[window],
     )
     statistics = RunStatistics(total_ticks * steps * session.scene.timestep, total_ticks * steps, wall)
-    return Simulation(measured, statistics, session.scene, settings)
+    return Simulation(measured, statistics, session.scene, settings, controller.events())
+
+
+def check_sensing(controller: Controller, settings: WalkSettings) -> None:
+    """An open-loop controller senses nothing: sensor settings other than the ideal ones would change nothing, so
+    they are refused."""
+    if isinstance(controller, OpenLoopController) and not settings.senses_ideally:
+        raise HexgaitError(
+            f"sensing {settings.sensing}, sensor delay {settings.sensor_delay:g} s, noise {settings.sensor_noise:g}: "
+            f"the {settings.controller} controller is open loop and senses nothing; give controller reactive"
+        )
 
 
 def _chunks(

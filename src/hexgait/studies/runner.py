@@ -80,6 +80,7 @@ def run_point(point: Point) -> dict[str, Any]:
         result = simulate_walk(robot, walk_settings(point.params))
         row.update(result.metrics.as_dict())
         row.update(result.statistics.as_dict())
+        row.update(result.reflexes())
         row["status"], row["error"] = "ok", None
     except Exception as exc:  # one point's failure, whatever it is, must not stop the sweep
         row.update(_failure(exc))

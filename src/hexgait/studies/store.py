@@ -12,6 +12,7 @@ from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
+from hexgait.controllers.reflexes import EVENTS
 from hexgait.errors import HexgaitError
 from hexgait.metrics import Metrics
 from hexgait.parameters import PARAMETERS
@@ -34,6 +35,7 @@ _COLUMN_TYPES = {
     **{f.name: "INTEGER" if f.type in ("bool", "int") else "REAL" for f in fields(Metrics)},
     **{f.name: "INTEGER" if f.type == "int" else "REAL" for f in fields(RunStatistics)},
     "real_time_factor": "REAL",
+    **{f"reflex_{name}": "INTEGER" for name in EVENTS},
 }
 
 

@@ -1,0 +1,532 @@
+"""``reactive`` — the fixed gait with feedback: contact, attitude and leg loads sensed every control tick.
+
+The paper's gait runs blind, which is why it "works well on a flat floor but not so much on rough terrains". This
+controller keeps the same schedule (each leg's lift-off phase, Eq. 14's durations, Eq. 15's support motion, the
+elliptic transfer arc) and reacts, after the field's reactive walkers (OpenSHC, AMOS II, Walknet), with pieces that
+can each be switched off (:data:`~hexgait.controllers.reflexes.PIECES`):
+
+- ``touchdown``: a transfer ends where the foot meets the ground (a contact made in its second half), early;
+- ``searching``: a foot that reaches its touch-down point without ground keeps lowering, down to a depth limit,
+  and a stance foot that loses its ground is lowered the same way; meanwhile no other leg lifts off;
+- ``elevator``: a foot that hits something in the first half of its transfer (a contact, or lagging behind its
+  target) goes back a little, higher, and tries again on a higher arc;
+- ``posture``: the body is held at its height above the plane fitted through the stance feet, raised by the
+  ground's roughness (the spread of the footholds about that plane), and parallel to that plane; transfer arcs
+  clear the roughness too, and aim a little below the expected ground;
+- ``load_sharing``: a stance foot whose tangential-to-normal force ratio exceeds the others' is pressed down, so
+  that no foot nears slipping while others idle (forces estimated from the joint torques);
+- ``stability``: a lift-off waits, the body shifting toward the rest of the support polygon, while the static
+  margin without that leg would be below a minimum.
+
+While one leg searches, or a lift-off waits, the schedule holds: no leg lifts off, the stance feet stand still,
+the transfers under way go on. It uses only an :class:`~hexgait.controllers.base.Observation` — joint angles and
+torques, the IMU, the feet's normal forces, or, without foot sensors, their estimate from the torques
+(:mod:`hexgait.kinematics.statics`) — so that it can run on the robot's servo bus too. With every piece switched
+off it walks the fixed gait's targets.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from hexgait.controllers.base import Command, Controller, Observation
+from hexgait.controllers.contact import ContactDetector
+from hexgait.controllers.posture import (
+    body_moved,
+    fit_plane,
+    heading_free,
+    plane_angles,
+    plane_distance,
+    plane_height,
+    roll_pitch,
+)
+from hexgait.controllers.reflexes import EVENTS
+from hexgait.description import RobotDescription
+from hexgait.errors import HexgaitError, JointLimitError, UnreachableError
+from hexgait.gait import GaitGenerator, GaitParameters, stability_margin
+from hexgait.gait.trajectory import TransferArc
+from hexgait.kinematics import (
+    body_to_leg,
+    center_of_mass,
+    forward_kinematics,
+    inverse_kinematics,
+    leg_to_body,
+    leg_vectors_to_body,
+)
+from hexgait.kinematics.rotation import quaternion_matrix
+from hexgait.kinematics.statics import GRAVITY, estimated_foot_forces, gravity_in_legs
+
+MAX_RATE = 100.0  # Hz: the fastest control rate the reactive controller runs at
+
+SUPPORT, TRANSFER, SEARCH = "support", "transfer", "search"
+_CLEAR = 0.15  # share of a transfer after which its foot is off the ground: contacts then are obstacles
+
+
+@dataclass(frozen=True)
+class ReactiveParameters:
+    """The reactive controller's thresholds and gains (SI units).
+
+    =================  ======  =======  ==============================================================
+    parameter          unit    default  meaning
+    =================  ======  =======  ==============================================================
+    touchdown_share    —       0.25     normal force that makes a contact, as a share of weight / 6
+    liftoff_share      —       0.10     normal force that breaks it, likewise
+    press              m       0.001    how far below where it met the ground a foot joins the support
+    touch_tolerance    m       0.005    a foot that meets the ground this near its target stays on its target
+    search_speed       m/s     0.08     how fast a searching foot goes down
+    search_depth       m       0.10     how far below its planned touch-down a foot searches
+    elevator_lift      m       0.03     how much higher each retry of the elevator reflex goes
+    elevator_retract   m       0.02     how far back a foot that hit an obstacle goes
+    elevator_retries   —       3        retries of one transfer
+    obstacle_lag       m       0.03     a transfer foot this far behind its target has hit something
+    posture_time       s       0.5      time constant of the body's height and attitude correction
+    roughness_footholds —      6        touch-downs the roughness is estimated over
+    raise_gain         —       1.5      the body is raised by this many times the roughness
+    max_raise          m       0.10     the most the body is raised above its height on rough ground
+    min_margin         m       0.015    the static margin a lift-off must leave
+    shift_speed        m/s     0.02     how fast the body shifts while a lift-off waits
+    max_delay          s       2.0      the longest a lift-off waits
+    load_compliance    m/N·s   1e-3     how fast a stance foot moves per newton off its share of the load
+    load_deadband      —       0.5      a foot's load within this share of weight / 6 of its share is left alone
+    load_ratio         —       0.4      tangential-to-normal ratio above which a foot takes more load
+    lost_time          s       0.25     a stance foot this long without contact has lost its ground
+    =================  ======  =======  ==============================================================
+    """
+
+    touchdown_share: float = 0.25
+    liftoff_share: float = 0.10
+    press: float = 0.001
+    touch_tolerance: float = 0.005
+    search_speed: float = 0.08
+    search_depth: float = 0.10
+    elevator_lift: float = 0.03
+    elevator_retract: float = 0.02
+    elevator_retries: int = 3
+    obstacle_lag: float = 0.03
+    posture_time: float = 0.5
+    roughness_footholds: int = 6
+    raise_gain: float = 1.5
+    max_raise: float = 0.10
+    min_margin: float = 0.015
+    shift_speed: float = 0.02
+    max_delay: float = 2.0
+    load_compliance: float = 3e-4
+    load_deadband: float = 0.5
+    load_ratio: float = 0.4
+    lost_time: float = 0.25
+
+
+@dataclass
+class _Transfer:
+    """A transfer under way: its arc, the ticks since it began and the ticks it lasts, the retries of the elevator
+    reflex, and whether the foot has left the ground yet."""
+
+    arc: TransferArc
+    elapsed: int
+    duration: int
+    clearance: float
+    retries: int = 0
+    lifted: bool = False
+
+
+@dataclass(frozen=True, eq=False)
+class _Senses:
+    """One tick's observation, in the controller's terms. ``tilt`` turns body-frame vectors into the horizontal
+    frame (z up, x the body's heading); feet (6, 3) m and forces (6, 3) N are in that frame; normal (6,) N."""
+
+    tilt: np.ndarray
+    feet: np.ndarray
+    feet_body: np.ndarray
+    force: np.ndarray
+    normal: np.ndarray
+    made: np.ndarray
+    broken: np.ndarray
+    com: np.ndarray
+
+
+class ReactiveGait(Controller):
+    """The fixed gait's schedule, with the reflexes of the module docstring; ``disabled`` names pieces switched
+    off (:data:`~hexgait.controllers.reflexes.PIECES`)."""
+
+    name = "reactive"
+
+    def __init__(
+        self,
+        robot: RobotDescription,
+        gait: GaitParameters,
+        disabled: frozenset[str] = frozenset(),
+        parameters: ReactiveParameters | None = None,
+    ) -> None:
+        if gait.rate > MAX_RATE:
+            raise HexgaitError(f"rate {gait.rate:g} Hz: the reactive controller runs at up to {MAX_RATE:g} Hz")
+        self.gait, self.disabled = gait, frozenset(disabled)
+        self.parameters = parameters or ReactiveParameters()
+        self.generator = GaitGenerator(robot, gait)  # Eq. 15, the home and touch-down points, the IK
+        self.geometry, self.masses = self.generator.geometry, self.generator.masses
+        leg_weight = robot.mass * GRAVITY / 6.0
+        p = self.parameters
+        self.detector = ContactDetector(p.touchdown_share * leg_weight, p.liftoff_share * leg_weight)
+        self.deadband = p.load_deadband * leg_weight
+        self.reset()
+
+    def on(self, piece: str) -> bool:
+        """Whether a piece of the controller is switched on."""
+        return piece not in self.disabled
+
+    def stance(self) -> Command:
+        sample = self.generator.standing_stance()
+        return Command(sample.q, sample.contact, sample.feet_body)
+
+    def reset(self) -> None:
+        g = self.gait
+        self.phase = np.mod(-g.liftoff_ticks, g.ticks_per_cycle)
+        self.feet = self.generator.home.copy()
+        self.mode = [SUPPORT] * 6
+        self.transfers: list[_Transfer | None] = [None] * 6
+        self.roughness = 0.0  # twice the RMS height of the last touch-downs over the expected ground, less a margin
+        self.surprises: deque[float] = deque(maxlen=self.parameters.roughness_footholds)
+        for leg in map(int, np.flatnonzero(self.phase < g.transfer_ticks)):
+            remaining = int(g.transfer_ticks - self.phase[leg])
+            self.mode[leg] = TRANSFER
+            self.transfers[leg] = _Transfer(self._arc(self.feet[leg], leg, g.step_height), 0, remaining, g.step_height)
+        self.lowering = np.zeros(6, dtype=bool)
+        self.unloaded = np.zeros(6, dtype=int)  # ticks each stance foot has been without contact
+        self.searched = np.zeros(6, dtype=int)  # ticks each searching foot has searched
+        self.floor = np.full(6, -np.inf)  # how low each searching foot may go, body frame, m
+        self.delay = 0  # ticks the lift-off due now has waited
+        self.sent_q, self.sent_feet = self.stance().q, self.feet.copy()
+        self.counts = dict.fromkeys(EVENTS, 0)
+        self.detector.reset()
+
+    def events(self) -> dict[str, int]:
+        return dict(self.counts)
+
+    def step(self, observation: Observation) -> Command:
+        senses = self._sense(observation)
+        self._react(senses)
+        if self.on("posture"):
+            self._hold_posture(senses)
+        if self.on("load_sharing"):
+            self._share_load(senses)
+        command = self._command(observation.t)
+        self._advance(senses)
+        return command
+
+    # Sensing.
+
+    def _sense(self, observation: Observation) -> _Senses:
+        rotation = np.eye(3) if observation.orientation is None else quaternion_matrix(observation.orientation)
+        tilt = heading_free(rotation)
+        feet_body = leg_to_body(forward_kinematics(observation.q, self.geometry), self.geometry)
+        gravity = gravity_in_legs(observation.orientation, self.geometry)
+        forces = estimated_foot_forces(observation.q, observation.tau, gravity, self.geometry, self.masses)
+        force = leg_vectors_to_body(forces, self.geometry) @ tilt.T
+        normal = force[:, 2] if observation.foot_force is None else np.asarray(observation.foot_force, dtype=float)
+        made, broken = self.detector.update(normal)
+        com = tilt @ center_of_mass(observation.q, self.geometry, self.masses)
+        return _Senses(tilt, feet_body @ tilt.T, feet_body, force, normal, made, broken, com)
+
+    # Reflexes.
+
+    def _react(self, senses: _Senses) -> None:
+        contact = self.detector.contact
+        for leg in range(6):
+            mode = self.mode[leg]
+            if mode == TRANSFER:
+                self._react_in_transfer(leg, senses)
+            elif mode == SEARCH and contact[leg]:
+                self._touch_down(leg, senses.feet_body[leg, 2])
+            elif mode == SUPPORT and self.on("searching"):
+                self._keep_foothold(leg)
+
+    def _keep_foothold(self, leg: int) -> None:
+        """A stance foot unloaded for the lost-foothold time has lost its ground: it is lowered until it finds
+        ground again."""
+        if self.detector.contact[leg]:
+            self.unloaded[leg] = 0
+            self.lowering[leg] = False
+            return
+        self.unloaded[leg] += 1
+        if not self.lowering[leg] and self.unloaded[leg] >= round(self.parameters.lost_time * self.gait.rate):
+            self.lowering[leg] = True
+            self.floor[leg] = self.feet[leg, 2] - self.parameters.search_depth
+            self.counts["foothold_lost"] += 1
+
+    def _react_in_transfer(self, leg: int, senses: _Senses) -> None:
+        transfer = self.transfers[leg]
+        assert transfer is not None  # a leg in transfer has its arc
+        contact = self.detector.contact[leg]
+        fraction = transfer.elapsed / transfer.duration
+        if not contact and fraction >= _CLEAR:
+            transfer.lifted = True  # the foot has left the ground (it may bounce on it as it unloads)
+        if transfer.lifted and contact and fraction >= 0.5:
+            if self.on("touchdown"):
+                self.counts["early_touchdown"] += 1
+                self._touch_down(leg, senses.feet_body[leg, 2])
+            return
+        if not self.on("elevator") or transfer.retries >= self.parameters.elevator_retries or fraction >= 0.5:
+            return
+        lagging = fraction >= _CLEAR and self._lag(leg, transfer, senses) > self.parameters.obstacle_lag
+        if (transfer.lifted and contact) or lagging:
+            self._elevate(leg, transfer, senses)
+
+    def _lag(self, leg: int, transfer: _Transfer, senses: _Senses) -> float:
+        """How far the foot is behind the target it was sent, along the transfer's horizontal direction, m."""
+        direction = transfer.arc.touchdown[:2] - transfer.arc.liftoff[:2]
+        length = float(np.linalg.norm(direction))
+        if length < 1e-6:
+            return 0.0
+        return float((self.sent_feet[leg, :2] - senses.feet_body[leg, :2]) @ direction / length)
+
+    def _elevate(self, leg: int, transfer: _Transfer, senses: _Senses) -> None:
+        """The elevator reflex: back a little and up from where the foot is, then a higher arc to the touch-down."""
+        p = self.parameters
+        arc = transfer.arc
+        direction = arc.touchdown - arc.liftoff
+        direction[2] = 0.0
+        length = float(np.linalg.norm(direction))
+        back = direction / length * p.elevator_retract if length > 1e-6 else np.zeros(3)
+        start = senses.feet_body[leg] - back + np.array([0.0, 0.0, p.elevator_lift])
+        clearance = transfer.clearance + p.elevator_lift
+        remaining = max(transfer.duration - transfer.elapsed, math.ceil(self.gait.transfer_ticks / 2))
+        self.transfers[leg] = replace(
+            transfer,
+            arc=_arc(start, arc.touchdown, clearance),
+            elapsed=0,
+            duration=remaining,
+            clearance=clearance,
+            retries=transfer.retries + 1,
+        )
+        self.feet[leg] = start
+        self.counts["elevator"] += 1
+
+    def _touch_down(self, leg: int, met: float | None = None) -> None:
+        """The leg joins the support phase where its target is or, when its foot was sensed to meet the ground at
+        height ``met`` (body frame, m) away from it, there (so that it does not press in before it shares the
+        load). How far from the expected ground it met it feeds the roughness estimate."""
+        if met is not None:
+            self.surprises.append(met - self._expected_ground(self.feet[leg]))
+            spread = 2.0 * math.sqrt(float(np.mean(np.square(self.surprises))))
+            self.roughness = max(0.0, spread - self.parameters.touch_tolerance)  # a few mm are the feet's own give
+            if abs(met - self.feet[leg, 2]) >= self.parameters.touch_tolerance:
+                self.feet[leg, 2] = met - self.parameters.press
+        self.mode[leg] = SUPPORT
+        self.transfers[leg] = None
+        self.lowering[leg] = False
+        self.unloaded[leg] = 0
+
+    # Posture and loads.
+
+    def _support(self) -> np.ndarray:
+        """The legs in support with their feet on the ground."""
+        return np.array([m == SUPPORT for m in self.mode]) & self.detector.contact
+
+    def _hold_posture(self, senses: _Senses) -> None:
+        support = self._support()
+        plane = fit_plane(senses.feet[support])
+        if plane is None:
+            return
+        p, rate = self.parameters, self.gait.rate
+        height = self.gait.body_height + min(p.max_raise, p.raise_gain * self.roughness)
+        gain = 1.0 - math.exp(-1.0 / (rate * p.posture_time))
+        body_roll, body_pitch = roll_pitch(senses.tilt)
+        ground_roll, ground_pitch = plane_angles(plane)
+        rise = gain * (height - plane_distance(plane))
+        self._move_body(rise, -gain * (body_roll - ground_roll), -gain * (body_pitch - ground_pitch))
+
+    def _move_body(self, rise: float, roll: float, pitch: float) -> None:
+        """Every foot target follows a body motion (:func:`~hexgait.controllers.posture.body_moved`)."""
+        self.feet = body_moved(self.feet, rise, roll, pitch)
+        self.floor = self.floor - rise
+        for transfer in self.transfers:
+            if transfer is not None:
+                ends = body_moved(np.stack([transfer.arc.liftoff, transfer.arc.touchdown]), rise, roll, pitch)
+                transfer.arc = TransferArc(ends[0], ends[1], transfer.arc.step_height)
+
+    def _share_load(self, senses: _Senses) -> None:
+        """Admittance on the stance feet: each foot rises when it carries more than its share of the load and goes
+        down when it carries less. The shares are the least-squares distribution of the measured load that
+        balances the centre of mass over the feet (no idle foot where another could take the load), a foot whose
+        tangential-to-normal ratio exceeds the others' taking more."""
+        support = np.array([m == SUPPORT for m in self.mode])  # an unloaded stance foot must take its share too
+        if np.count_nonzero(support) < 4:
+            return  # three feet carry the only loads that balance the body: nothing to share
+        feet, normal = senses.feet[support], np.clip(senses.normal[support], 0.0, None)
+        share = _balanced_shares(feet[:, :2] - senses.com[:2], float(normal.sum()))
+        plane = fit_plane(feet)
+        if plane is None:
+            return
+        up = np.array([-plane[0], -plane[1], 1.0]) / math.hypot(plane[0], plane[1], 1.0)  # the ground's normal
+        force = senses.force[support]
+        along = force @ up
+        if np.all(along > 0.0):
+            ratio = np.linalg.norm(force - along[:, None] * up, axis=1) / along
+            excess = np.clip(ratio - self.parameters.load_ratio, 0.0, None)
+            share = share * (1.0 + excess)
+            share *= normal.sum() / max(float(share.sum()), 1e-9)
+        error = normal - share
+        error -= np.clip(error, -self.deadband, self.deadband)
+        rise = self.parameters.load_compliance / self.gait.rate * error
+        self.feet[support] += rise[:, None] * (senses.tilt.T @ up)
+
+    # Targets.
+
+    def _command(self, t: float) -> Command:
+        contact = np.array([m == SUPPORT for m in self.mode])
+        try:
+            q = self.generator.joint_targets(self.feet, t)
+        except (UnreachableError, JointLimitError):
+            q = self.sent_q.copy()
+            for leg in range(6):
+                point = body_to_leg(self.feet[leg], self.geometry, np.array(leg))
+                try:
+                    q[leg] = inverse_kinematics(point, self.geometry, leg, solution=self.gait.solution)
+                except (UnreachableError, JointLimitError):
+                    self.counts["workspace_limited"] += 1
+                    self.feet[leg] = self.sent_feet[leg]
+        self.sent_q, self.sent_feet = q, self.feet.copy()
+        return Command(q, contact, self.feet.copy())
+
+    # The schedule.
+
+    def _advance(self, senses: _Senses) -> None:
+        g = self.gait
+        due = [leg for leg in range(6) if (self.phase[leg] + 1) % g.ticks_per_cycle == 0]
+        blocked = self.on("searching") and (
+            any(m == SEARCH for m in self.mode)
+            or bool(self.lowering.any())
+            or any(m == TRANSFER and self.phase[leg] >= g.transfer_ticks for leg, m in enumerate(self.mode))
+            or any(self.mode[leg] != SUPPORT for leg in due)
+        )
+        waiting = bool(due) and not blocked and self.on("stability") and self._lift_off_waits(due, senses)
+        paused = bool(due) and (blocked or waiting)
+        self.delay = self.delay + 1 if waiting else 0
+        if self.delay == 1:
+            self.counts["liftoff_delayed"] += 1
+        arrived = [leg for leg in range(6) if self.mode[leg] == TRANSFER]
+        for leg in arrived:
+            self._continue_transfer(leg)
+        arrived = [leg for leg in arrived if self.mode[leg] != TRANSFER]  # at its touch-down point this tick
+        for leg in range(6):
+            if self.mode[leg] == SEARCH or self.lowering[leg]:
+                self._lower(leg)
+        if paused:
+            return
+        self.phase = np.mod(self.phase + 1, g.ticks_per_cycle)
+        for leg in range(6):
+            if self.mode[leg] == TRANSFER or leg in arrived:
+                continue
+            # Eq. 15; a searching foot keeps pace with the ground it is about to meet.
+            self.feet[leg] = self.generator.support.step(self.feet[leg])
+            if self.mode[leg] == SUPPORT and self.phase[leg] == 0:
+                self._lift_off(leg)
+
+    def _lift_off_waits(self, due: list[int], senses: _Senses) -> bool:
+        """Whether a due lift-off must wait for the static margin (shifting the body meanwhile)."""
+        if self.delay >= round(self.parameters.max_delay * self.gait.rate):
+            return False
+        rest = self._support()
+        rest[due] = False  # the legs due lift off together
+        feet = senses.feet[rest, :2]
+        arriving = [
+            t.arc.touchdown for t in self.transfers if t is not None and t.elapsed + 1 >= t.duration
+        ]  # a foot that ends its arc this tick meets the ground before a lift-off would take effect
+        if arriving:
+            feet = np.concatenate([feet, (np.array(arriving) @ senses.tilt.T)[:, :2]])
+        if len(feet) >= 3 and stability_margin(senses.com[:2], feet) >= self.parameters.min_margin:
+            return False
+        if len(feet) >= 3:
+            self._shift_body(feet.mean(axis=0) - senses.com[:2], senses)
+        return True
+
+    def _shift_body(self, toward: np.ndarray, senses: _Senses) -> None:
+        """Move the body horizontally toward ``toward`` (horizontal frame, m) at the shift speed."""
+        length = float(np.linalg.norm(toward))
+        if length < 1e-9:
+            return
+        step = min(length, self.parameters.shift_speed / self.gait.rate) * toward / length
+        shift_body = senses.tilt.T @ np.array([step[0], step[1], 0.0])
+        self.feet = self.feet - shift_body
+        for transfer in self.transfers:
+            if transfer is not None:
+                transfer.arc = TransferArc(
+                    transfer.arc.liftoff - shift_body, transfer.arc.touchdown - shift_body, transfer.arc.step_height
+                )
+
+    def _continue_transfer(self, leg: int) -> None:
+        transfer = self.transfers[leg]
+        assert transfer is not None
+        transfer.elapsed += 1
+        self.feet[leg] = transfer.arc.at(min(1.0, transfer.elapsed / transfer.duration))
+        if transfer.elapsed < transfer.duration:
+            return
+        if self.on("searching") and not self.detector.contact[leg]:
+            self.mode[leg] = SEARCH
+            self.transfers[leg] = None
+            self.floor[leg] = self.feet[leg, 2] - self.parameters.search_depth
+            self.searched[leg] = 0
+            return
+        self._touch_down(leg)
+
+    def _lower(self, leg: int) -> None:
+        """A searching foot goes down. One that has just ended its arc first holds its touch-down point for the two
+        ticks until a contact there can be sensed: the target is sent a tick after the arc ends, and what it did is
+        observed a tick later."""
+        if self.mode[leg] == SEARCH:
+            self.searched[leg] += 1
+            if self.searched[leg] <= 2:
+                return
+            if self.searched[leg] == 3:
+                self.counts["searching"] += 1
+        lowered = self.feet[leg, 2] - self.parameters.search_speed / self.gait.rate
+        if lowered > self.floor[leg]:
+            self.feet[leg, 2] = lowered
+            return
+        self.feet[leg, 2] = self.floor[leg]
+        self.counts["search_depth_reached"] += 1
+        self._touch_down(leg)
+
+    def _lift_off(self, leg: int) -> None:
+        """The leg leaves the ground: an arc from here (the PEP) to its touch-down point."""
+        clearance = self.gait.step_height + (self.roughness if self.on("posture") else 0.0)
+        self.mode[leg] = TRANSFER
+        arc = self._arc(self.feet[leg], leg, clearance)
+        self.transfers[leg] = _Transfer(arc, 0, self.gait.transfer_ticks, clearance)
+        self.lowering[leg] = False
+
+    def _arc(self, liftoff: np.ndarray, leg: int, clearance: float) -> TransferArc:
+        """The transfer arc from ``liftoff`` to the leg's touch-down point: on the nominal ground or, with posture
+        on, the roughness below the plane of the stance targets (on rough ground most feet then meet it early)."""
+        touchdown = self.generator.touchdown[leg].copy()
+        if self.on("posture"):
+            touchdown[2] = self._expected_ground(touchdown) - self.roughness
+        return _arc(np.array(liftoff, dtype=float), touchdown, clearance)
+
+    def _expected_ground(self, point: np.ndarray) -> float:
+        """The ground's height under ``point`` (body frame) expected from the stance targets' plane, m; the nominal
+        ground while too few feet are in support."""
+        support = np.array([m == SUPPORT for m in self.mode])
+        plane = fit_plane(self.feet[support])
+        return -self.gait.body_height if plane is None else float(plane_height(plane, point[0], point[1]))
+
+
+def _balanced_shares(feet: np.ndarray, load: float) -> np.ndarray:
+    """The normal forces (k,) N of least squares that sum to ``load`` with no moment about the centre of mass
+    (``feet`` (k, 2) m relative to it), none negative."""
+    even = np.full(len(feet), load / len(feet))
+    balance = np.vstack([np.ones(len(feet)), feet.T])  # Σ F = load, Σ F x = 0, Σ F y = 0
+    try:
+        shares = balance.T @ np.linalg.solve(balance @ balance.T, np.array([load, 0.0, 0.0]))
+    except np.linalg.LinAlgError:  # feet on a line: no balance
+        return even
+    shares = np.clip(shares, 0.0, None)  # a foot cannot pull: the centre of mass near an edge loads that edge
+    return shares * load / shares.sum() if shares.sum() > 0.0 else even
+
+
+def _arc(liftoff: np.ndarray, touchdown: np.ndarray, clearance: float) -> TransferArc:
+    """A transfer arc whose apex is ``clearance`` above the higher of its two ends."""
+    return TransferArc(liftoff, touchdown, clearance + abs(float(touchdown[2] - liftoff[2])) / 2.0)

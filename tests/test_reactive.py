@@ -1,0 +1,191 @@
+"""The reactive controller on scripted situations, without physics: each observation is what perfect servos and a
+scripted ground would report after the command before (a foot is loaded when its target is at or below the ground
+under it)."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from hexgait.controllers.base import Observation
+from hexgait.controllers.contact import ContactDetector
+from hexgait.controllers.fixed import FixedGait
+from hexgait.controllers.posture import body_moved, fit_plane, plane_angles, plane_distance, roll_pitch, tilt
+from hexgait.controllers.reactive import SEARCH, SUPPORT, TRANSFER, ReactiveGait, ReactiveParameters
+from hexgait.controllers.reflexes import PIECES, disabled_text, parse_disabled
+from hexgait.controllers.registry import make_controller
+from hexgait.errors import HexgaitError
+from hexgait.gait import GaitParameters, named_pattern
+
+RR = 5  # the rear right leg: the wave gait's first transfer, from tick 0 to 20
+LOAD = 10.0  # N on a foot on the ground
+ISOLATED = frozenset({"posture", "load_sharing"})  # scripted feet carry no torques: leave those two out
+
+
+def drive(controller, ticks, ground, watch=None):
+    """Step ``controller`` for ``ticks`` ticks on a scripted ground; ``ground(leg, foot)`` is the ground's height
+    under a foot target (body frame, m); ``watch(controller)`` is called after each step. Returns the commands."""
+    command = controller.stance()
+    q = command.q
+    feet = command.feet_body
+    commands = []
+    for tick in range(ticks):
+        force = np.array([LOAD if feet[leg, 2] <= ground(leg, feet[leg]) + 1e-9 else 0.0 for leg in range(6)])
+        zeros = np.zeros((6, 4))
+        observation = Observation(tick, tick / controller.rate, q, zeros, zeros, force, np.array([1.0, 0, 0, 0]))
+        command = controller.step(observation)
+        commands.append(command)
+        q, feet = command.q, command.feet_body
+        if watch is not None:
+            watch(controller)
+    return commands
+
+
+def flat(height):
+    return lambda leg, foot: -height
+
+
+def test_with_every_piece_off_it_walks_the_fixed_gait(robot):
+    for gait in (GaitParameters(), GaitParameters(pattern=named_pattern("tripod"), velocity=(0.02, 0.005))):
+        plan = FixedGait(robot, gait).plan(240)
+        commands = drive(ReactiveGait(robot, gait, frozenset(PIECES)), 240, flat(gait.body_height))
+        np.testing.assert_allclose([c.q for c in commands], plan.q, atol=1e-12)
+        np.testing.assert_array_equal([c.contact for c in commands], plan.contact)
+
+
+def test_on_the_flat_no_reflex_fires_and_the_targets_are_the_fixed_gaits(robot):
+    gait = GaitParameters()
+    controller = ReactiveGait(robot, gait, ISOLATED)
+    commands = drive(controller, 240, flat(gait.body_height))
+    np.testing.assert_allclose([c.q for c in commands], FixedGait(robot, gait).plan(240).q, atol=1e-12)
+    assert not any(controller.events().values())
+
+
+def test_a_foot_that_meets_a_block_early_joins_the_support_there(robot):
+    gait = GaitParameters()
+    block = -gait.body_height + 0.02  # 20 mm above the ground, under RR's touch-down
+    controller = ReactiveGait(robot, gait, ISOLATED)
+    commands = drive(controller, 30, lambda leg, foot: block if leg == RR else -gait.body_height)
+    assert controller.events()["early_touchdown"] == 1
+    landed = next(k for k, c in enumerate(commands) if c.contact[RR])
+    assert landed < gait.transfer_ticks - 2  # before its arc ended
+    stance = np.array([c.feet_body[RR] for c in commands[landed + 1 : gait.transfer_ticks + 5]])
+    assert np.all(stance[:, 2] == stance[0, 2]) and stance[0, 2] > -gait.body_height + 0.01  # not down to the ground
+    np.testing.assert_allclose(np.diff(stance[:, 0]), -gait.velocity[0] / gait.rate, atol=1e-12)  # Eq. 15 from there
+
+
+def test_a_foot_that_finds_a_hole_searches_down_while_the_others_hold_their_lift_off(robot):
+    gait = GaitParameters()
+    p = ReactiveParameters()
+    bottom = -gait.body_height - 0.08  # an 80 mm hole under RR's touch-down
+    controller = ReactiveGait(robot, gait, ISOLATED)
+    phases, modes = [], []
+
+    def watch(c):
+        phases.append(c.phase.copy())
+        modes.append(list(c.mode))
+
+    commands = drive(controller, 60, lambda leg, foot: bottom if leg == RR else -gait.body_height, watch)
+    assert controller.events()["searching"] == 1
+    searching = [k for k, m in enumerate(modes) if m[RR] == SEARCH]
+    lowering = np.diff([commands[k].feet_body[RR, 2] for k in searching[2:]])
+    np.testing.assert_allclose(lowering, -p.search_speed / gait.rate, atol=1e-12)
+    assert modes[-1][RR] == SUPPORT and commands[-1].feet_body[RR, 2] == pytest.approx(bottom - p.press, abs=0.005)
+    held = [k for k in searching if np.array_equal(phases[k], phases[k - 1])]
+    assert held, "no lift-off was held while the foot searched"
+    rf = 3  # due to lift off at tick 39, while RR still searches
+    assert all(modes[k][rf] == SUPPORT for k in searching)
+
+
+def test_a_swing_foot_that_hits_a_wall_retracts_lifts_higher_and_gets_over(robot):
+    gait = GaitParameters()
+    controller = ReactiveGait(robot, gait, ISOLATED)
+    home, touchdown = controller.generator.home[RR], controller.generator.touchdown[RR]
+    wall_x, wall_top = (home[0] + touchdown[0]) / 2.0, -gait.body_height + 0.035  # above the 25 mm apex
+
+    def ground(leg, foot):
+        near = leg == RR and wall_x - 0.005 <= foot[0] <= wall_x + 0.005
+        return wall_top if near else -gait.body_height
+
+    commands = drive(controller, 60, ground)
+    assert controller.events()["elevator"] >= 1
+    path = np.array([c.feet_body[RR] for c in commands[: 2 * gait.transfer_ticks]])
+    over = (path[:, 0] >= wall_x - 0.005) & (path[:, 0] <= wall_x + 0.005)
+    assert np.any(over & (path[:, 2] > wall_top)), "the foot never passed above the wall"
+    assert controller.mode[RR] != TRANSFER and commands[-1].feet_body[RR, 2] == pytest.approx(-gait.body_height)
+
+
+def test_a_lift_off_waits_while_the_support_left_would_not_hold_the_body(robot):
+    gait = GaitParameters()
+    controller = ReactiveGait(robot, gait, ISOLATED | {"searching"})
+    rm, unloaded = 4, (1, 2)  # LM and LR carry nothing: without RM the body would stand on LF, RF and RR
+    modes = []
+    watch = lambda c: modes.append(list(c.mode))  # noqa: E731
+    drive(controller, 70, lambda leg, foot: -1.0 if leg in unloaded else -gait.body_height, watch)
+    assert controller.events()["liftoff_delayed"] == 1
+    scheduled = 19  # the step after which RM is in transfer in the fixed gait
+    assert modes[scheduled][rm] == SUPPORT and TRANSFER in [m[rm] for m in modes[scheduled:]]
+
+
+def test_the_reflex_counts_start_again_at_reset(robot):
+    controller = ReactiveGait(robot, GaitParameters(), ISOLATED)
+    drive(controller, 30, lambda leg, foot: -0.0525 if leg == RR else -0.0625)
+    assert controller.events()["early_touchdown"] == 1
+    controller.reset()
+    assert not any(controller.events().values())
+
+
+def test_the_pieces_are_parsed_and_a_wrong_one_named():
+    assert parse_disabled(" elevator,searching ") == {"elevator", "searching"}
+    assert parse_disabled("none") == frozenset() == parse_disabled("")
+    assert disabled_text(frozenset({"stability", "touchdown"})) == "touchdown,stability"
+    with pytest.raises(HexgaitError, match=r"reactive piece 'elevate' does not exist; available: touchdown"):
+        parse_disabled("elevate")
+
+
+def test_the_fixed_gait_has_nothing_to_disable_and_the_rate_is_bounded(robot):
+    with pytest.raises(HexgaitError, match="no reflexes to switch off"):
+        make_controller("fixed", robot, GaitParameters(), frozenset({"elevator"}))
+    with pytest.raises(HexgaitError, match=r"rate 200 Hz: the reactive controller runs at up to 100 Hz"):
+        ReactiveGait(robot, GaitParameters(rate=200.0))
+
+
+@given(st.lists(st.floats(0.0, 20.0), min_size=1, max_size=40))
+def test_the_contact_changes_only_across_its_thresholds(forces):
+    detector = ContactDetector(touchdown=3.0, liftoff=1.0)
+    before = detector.contact.copy()
+    for force in forces:
+        made, broken = detector.update(np.full(6, force))
+        assert np.all(made == (~before & (force >= 3.0)))
+        assert np.all(broken == (before & (force <= 1.0)))
+        if 1.0 < force < 3.0:
+            assert np.array_equal(detector.contact, before)  # held in between
+        before = detector.contact.copy()
+
+
+angles = st.floats(-0.6, 0.6)
+
+
+@given(angles, angles)
+def test_roll_and_pitch_are_read_back_from_the_tilt(roll, pitch):
+    assert roll_pitch(tilt(roll, pitch)) == pytest.approx((roll, pitch), abs=1e-12)
+
+
+@given(angles, angles, st.floats(0.03, 0.3))
+@settings(max_examples=50)
+def test_a_plane_through_points_of_a_tilted_ground_gives_its_tilt_and_distance(roll, pitch, height):
+    rotation = tilt(roll, pitch)
+    local = np.array([[0.3, 0.1, -height], [-0.2, 0.25, -height], [0.05, -0.3, -height], [-0.3, -0.2, -height]])
+    plane = fit_plane(local @ rotation.T)
+    assert plane_angles(plane) == pytest.approx((roll, pitch), abs=1e-9)
+    assert plane_distance(plane) == pytest.approx(height, abs=1e-9)
+
+
+@given(angles, angles, st.floats(-0.05, 0.05))
+@settings(max_examples=50)
+def test_moving_the_body_keeps_the_feet_where_they_are(roll, pitch, rise):
+    feet = np.array([[0.3, 0.1, -0.06], [-0.2, 0.25, -0.07], [0.05, -0.3, -0.05]])
+    moved = body_moved(feet, rise, roll, pitch)
+    # The body, risen along its z then turned: where the moved targets are in the old body frame.
+    back = moved @ tilt(roll, pitch).T + np.array([0.0, 0.0, rise])
+    np.testing.assert_allclose(back, feet, atol=1e-12)
