@@ -122,7 +122,7 @@ def test_a_lift_off_waits_while_the_support_left_would_not_hold_the_body(robot):
     modes = []
     watch = lambda c: modes.append(list(c.mode))  # noqa: E731
     drive(controller, 70, lambda leg, foot: -1.0 if leg in unloaded else -gait.body_height, watch)
-    assert controller.events()["liftoff_delayed"] == 1
+    assert controller.events()["liftoff_delayed"] >= 1
     scheduled = 19  # the step after which RM is in transfer in the fixed gait
     assert modes[scheduled][rm] == SUPPORT and TRANSFER in [m[rm] for m in modes[scheduled:]]
 

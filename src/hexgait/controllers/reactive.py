@@ -6,15 +6,16 @@ elliptic transfer arc) and reacts, after the field's reactive walkers (OpenSHC, 
 can each be switched off (:data:`~hexgait.controllers.reflexes.PIECES`):
 
 - ``touchdown``: a transfer ends where the foot meets the ground (a contact made in its second half), early;
-- ``searching``: a foot that reaches its touch-down point without ground keeps lowering, down to a depth limit,
-  and a stance foot that loses its ground is lowered the same way; meanwhile no other leg lifts off;
+- ``searching``: a foot that reaches its touch-down point without ground keeps lowering, down to a depth limit
+  (or as far as the leg reaches); meanwhile no other leg lifts off;
 - ``elevator``: a foot that hits something in the first half of its transfer (a contact, or lagging behind its
   target) goes back a little, higher, and tries again on a higher arc;
 - ``posture``: the body is held at its height above the plane fitted through the stance feet, raised by the
-  ground's roughness (the spread of the footholds about that plane), and parallel to that plane; transfer arcs
-  clear the roughness too, and aim a little below the expected ground;
-- ``load_sharing``: a stance foot whose tangential-to-normal force ratio exceeds the others' is pressed down, so
-  that no foot nears slipping while others idle (forces estimated from the joint torques);
+  ground's roughness (how far the last touch-downs were from the ground expected there), and parallel to that
+  plane; transfer arcs clear the roughness too, and aim that far below the expected ground;
+- ``load_sharing``: an admittance on the stance feet drives each foot's load toward its share of the least-squares
+  distribution that balances the body (no idle foot beside an overloaded one), a foot whose tangential-to-normal
+  force ratio nears slipping taking more (forces estimated from the joint torques);
 - ``stability``: a lift-off waits, the body shifting toward the rest of the support polygon, while the static
   margin without that leg would be below a minimum.
 
@@ -70,31 +71,30 @@ _CLEAR = 0.15  # share of a transfer after which its foot is off the ground: con
 class ReactiveParameters:
     """The reactive controller's thresholds and gains (SI units).
 
-    =================  ======  =======  ==============================================================
-    parameter          unit    default  meaning
-    =================  ======  =======  ==============================================================
-    touchdown_share    —       0.25     normal force that makes a contact, as a share of weight / 6
-    liftoff_share      —       0.10     normal force that breaks it, likewise
-    press              m       0.001    how far below where it met the ground a foot joins the support
-    touch_tolerance    m       0.005    a foot that meets the ground this near its target stays on its target
-    search_speed       m/s     0.08     how fast a searching foot goes down
-    search_depth       m       0.10     how far below its planned touch-down a foot searches
-    elevator_lift      m       0.03     how much higher each retry of the elevator reflex goes
-    elevator_retract   m       0.02     how far back a foot that hit an obstacle goes
-    elevator_retries   —       3        retries of one transfer
-    obstacle_lag       m       0.03     a transfer foot this far behind its target has hit something
-    posture_time       s       0.5      time constant of the body's height and attitude correction
-    roughness_footholds —      6        touch-downs the roughness is estimated over
-    raise_gain         —       1.5      the body is raised by this many times the roughness
-    max_raise          m       0.10     the most the body is raised above its height on rough ground
-    min_margin         m       0.015    the static margin a lift-off must leave
-    shift_speed        m/s     0.02     how fast the body shifts while a lift-off waits
-    max_delay          s       2.0      the longest a lift-off waits
-    load_compliance    m/N·s   1e-3     how fast a stance foot moves per newton off its share of the load
-    load_deadband      —       0.5      a foot's load within this share of weight / 6 of its share is left alone
-    load_ratio         —       0.4      tangential-to-normal ratio above which a foot takes more load
-    lost_time          s       0.25     a stance foot this long without contact has lost its ground
-    =================  ======  =======  ==============================================================
+    ===================  ======  =======  ========================================================================
+    parameter            unit    default  meaning
+    ===================  ======  =======  ========================================================================
+    touchdown_share      —       0.25     normal force that makes a contact, as a share of weight / 6
+    liftoff_share        —       0.10     normal force that breaks it, likewise
+    press                m       0.001    how far below where it met the ground a foot joins the support
+    touch_tolerance      m       0.005    a foot that meets the ground this near its target stays on its target
+    search_speed         m/s     0.08     how fast a searching foot goes down
+    search_depth         m       0.10     how far below its planned touch-down a foot searches
+    elevator_lift        m       0.03     how much higher each retry of the elevator reflex goes
+    elevator_retract     m       0.02     how far back a foot that hit an obstacle goes
+    elevator_retries     —       3        retries of one transfer
+    obstacle_lag         m       0.03     a transfer foot this far behind its target has hit something
+    posture_time         s       0.5      time constant of the body's height and attitude correction
+    roughness_footholds  —       6        touch-downs the roughness is estimated over
+    raise_gain           —       1.5      the body is raised by this many times the roughness
+    max_raise            m       0.10     the most the body is raised above its height on rough ground
+    min_margin           m       0.01     the static margin a lift-off must leave
+    shift_speed          m/s     0.02     how fast the body shifts while a lift-off waits
+    max_delay            s       0.5      the longest a lift-off waits
+    load_compliance      m/N·s   3e-4     how fast a stance foot moves per newton off its share of the load
+    load_deadband        —       0.5      a foot's load within this share of weight / 6 of its share is left alone
+    load_ratio           —       0.4      tangential-to-normal ratio above which a foot takes more load
+    ===================  ======  =======  ========================================================================
     """
 
     touchdown_share: float = 0.25
@@ -110,14 +110,13 @@ class ReactiveParameters:
     posture_time: float = 0.5
     roughness_footholds: int = 6
     raise_gain: float = 1.5
-    max_raise: float = 0.10
-    min_margin: float = 0.015
+    max_raise: float = 0.1
+    min_margin: float = 0.01
     shift_speed: float = 0.02
-    max_delay: float = 2.0
+    max_delay: float = 0.5
     load_compliance: float = 3e-4
     load_deadband: float = 0.5
     load_ratio: float = 0.4
-    lost_time: float = 0.25
 
 
 @dataclass
@@ -193,8 +192,6 @@ class ReactiveGait(Controller):
             remaining = int(g.transfer_ticks - self.phase[leg])
             self.mode[leg] = TRANSFER
             self.transfers[leg] = _Transfer(self._arc(self.feet[leg], leg, g.step_height), 0, remaining, g.step_height)
-        self.lowering = np.zeros(6, dtype=bool)
-        self.unloaded = np.zeros(6, dtype=int)  # ticks each stance foot has been without contact
         self.searched = np.zeros(6, dtype=int)  # ticks each searching foot has searched
         self.floor = np.full(6, -np.inf)  # how low each searching foot may go, body frame, m
         self.delay = 0  # ticks the lift-off due now has waited
@@ -239,22 +236,7 @@ class ReactiveGait(Controller):
             if mode == TRANSFER:
                 self._react_in_transfer(leg, senses)
             elif mode == SEARCH and contact[leg]:
-                self._touch_down(leg, senses.feet_body[leg, 2])
-            elif mode == SUPPORT and self.on("searching"):
-                self._keep_foothold(leg)
-
-    def _keep_foothold(self, leg: int) -> None:
-        """A stance foot unloaded for the lost-foothold time has lost its ground: it is lowered until it finds
-        ground again."""
-        if self.detector.contact[leg]:
-            self.unloaded[leg] = 0
-            self.lowering[leg] = False
-            return
-        self.unloaded[leg] += 1
-        if not self.lowering[leg] and self.unloaded[leg] >= round(self.parameters.lost_time * self.gait.rate):
-            self.lowering[leg] = True
-            self.floor[leg] = self.feet[leg, 2] - self.parameters.search_depth
-            self.counts["foothold_lost"] += 1
+                self._touch_down(leg, senses.feet_body[leg])
 
     def _react_in_transfer(self, leg: int, senses: _Senses) -> None:
         transfer = self.transfers[leg]
@@ -266,7 +248,7 @@ class ReactiveGait(Controller):
         if transfer.lifted and contact and fraction >= 0.5:
             if self.on("touchdown"):
                 self.counts["early_touchdown"] += 1
-                self._touch_down(leg, senses.feet_body[leg, 2])
+                self._touch_down(leg, senses.feet_body[leg])
             return
         if not self.on("elevator") or transfer.retries >= self.parameters.elevator_retries or fraction >= 0.5:
             return
@@ -304,20 +286,19 @@ class ReactiveGait(Controller):
         self.feet[leg] = start
         self.counts["elevator"] += 1
 
-    def _touch_down(self, leg: int, met: float | None = None) -> None:
+    def _touch_down(self, leg: int, met: np.ndarray | None = None) -> None:
         """The leg joins the support phase where its target is or, when its foot was sensed to meet the ground at
-        height ``met`` (body frame, m) away from it, there (so that it does not press in before it shares the
-        load). How far from the expected ground it met it feeds the roughness estimate."""
+        ``met`` (body frame, m) away from it, there: a stance target away from where the foot stands would press it
+        in or drag it against the other feet. How far from the expected ground it met it feeds the roughness
+        estimate."""
         if met is not None:
-            self.surprises.append(met - self._expected_ground(self.feet[leg]))
+            self.surprises.append(float(met[2]) - self._expected_ground(self.feet[leg]))
             spread = 2.0 * math.sqrt(float(np.mean(np.square(self.surprises))))
             self.roughness = max(0.0, spread - self.parameters.touch_tolerance)  # a few mm are the feet's own give
-            if abs(met - self.feet[leg, 2]) >= self.parameters.touch_tolerance:
-                self.feet[leg, 2] = met - self.parameters.press
+            if np.linalg.norm(met - self.feet[leg]) >= self.parameters.touch_tolerance:
+                self.feet[leg] = met - np.array([0.0, 0.0, self.parameters.press])
         self.mode[leg] = SUPPORT
         self.transfers[leg] = None
-        self.lowering[leg] = False
-        self.unloaded[leg] = 0
 
     # Posture and loads.
 
@@ -388,6 +369,8 @@ class ReactiveGait(Controller):
                 except (UnreachableError, JointLimitError):
                     self.counts["workspace_limited"] += 1
                     self.feet[leg] = self.sent_feet[leg]
+                    if self.mode[leg] == SEARCH:  # as deep as the leg reaches: search no more
+                        self._touch_down(leg)
         self.sent_q, self.sent_feet = q, self.feet.copy()
         return Command(q, contact, self.feet.copy())
 
@@ -398,7 +381,6 @@ class ReactiveGait(Controller):
         due = [leg for leg in range(6) if (self.phase[leg] + 1) % g.ticks_per_cycle == 0]
         blocked = self.on("searching") and (
             any(m == SEARCH for m in self.mode)
-            or bool(self.lowering.any())
             or any(m == TRANSFER and self.phase[leg] >= g.transfer_ticks for leg, m in enumerate(self.mode))
             or any(self.mode[leg] != SUPPORT for leg in due)
         )
@@ -412,7 +394,7 @@ class ReactiveGait(Controller):
             self._continue_transfer(leg)
         arrived = [leg for leg in arrived if self.mode[leg] != TRANSFER]  # at its touch-down point this tick
         for leg in range(6):
-            if self.mode[leg] == SEARCH or self.lowering[leg]:
+            if self.mode[leg] == SEARCH:
                 self._lower(leg)
         if paused:
             return
@@ -476,12 +458,11 @@ class ReactiveGait(Controller):
         """A searching foot goes down. One that has just ended its arc first holds its touch-down point for the two
         ticks until a contact there can be sensed: the target is sent a tick after the arc ends, and what it did is
         observed a tick later."""
-        if self.mode[leg] == SEARCH:
-            self.searched[leg] += 1
-            if self.searched[leg] <= 2:
-                return
-            if self.searched[leg] == 3:
-                self.counts["searching"] += 1
+        self.searched[leg] += 1
+        if self.searched[leg] <= 2:
+            return
+        if self.searched[leg] == 3:
+            self.counts["searching"] += 1
         lowered = self.feet[leg, 2] - self.parameters.search_speed / self.gait.rate
         if lowered > self.floor[leg]:
             self.feet[leg, 2] = lowered
@@ -496,7 +477,6 @@ class ReactiveGait(Controller):
         self.mode[leg] = TRANSFER
         arc = self._arc(self.feet[leg], leg, clearance)
         self.transfers[leg] = _Transfer(arc, 0, self.gait.transfer_ticks, clearance)
-        self.lowering[leg] = False
 
     def _arc(self, liftoff: np.ndarray, leg: int, clearance: float) -> TransferArc:
         """The transfer arc from ``liftoff`` to the leg's touch-down point: on the nominal ground or, with posture

@@ -6,7 +6,7 @@ from hexgait.errors import HexgaitError
 
 PIECES: dict[str, str] = {
     "touchdown": "an early touch-down ends the transfer where the foot meets the ground",
-    "searching": "a late touch-down lowers the foot further (and a stance foot that lost its ground), the gait held",
+    "searching": "a late touch-down lowers the foot further, down to a depth limit, while no other leg lifts off",
     "elevator": "a swing foot that hits an obstacle retracts, lifts higher and tries again",
     "posture": "body height above the foothold plane held (raised on rough ground), body parallel to it",
     "load_sharing": "stance feet pressed or relieved so that no foot nears slipping while others idle",
@@ -19,7 +19,6 @@ EVENTS = (
     "searching",
     "search_depth_reached",
     "elevator",
-    "foothold_lost",
     "liftoff_delayed",
     "workspace_limited",
 )
