@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from hexgait.gait import GaitParameters, named_pattern
 from hexgait.physics.simulation import DivergenceError, _check_divergence
@@ -26,6 +28,30 @@ def test_one_wave_cycle_at_10_mm_per_s_covers_60_mm_without_falling(paper_walk):
     assert not m.fell and not m.slipped
     assert m.lateral_deviation_m < 0.01
     assert m.min_stability_margin_m > 0.0
+    assert m.commanded_distance_m == pytest.approx(0.060)
+    assert m.progress == pytest.approx(m.distance_m / 0.060)
+    assert m.roll_range_deg < 2.0 and m.pitch_range_deg < 2.0  # a wave gait keeps the body level
+
+
+def test_standing_on_the_spot_has_no_progress_to_measure(robot):
+    turning = _walk(robot, GaitParameters(velocity=(0.0, 0.0), yaw_rate=0.05)).metrics
+    assert turning.commanded_distance_m == 0.0 and turning.progress is None
+    assert abs(turning.heading_error_deg) < 0.5 * abs(turning.heading_change_deg)
+
+
+@given(st.floats(-1.2, 1.2), st.floats(-1.2, 1.2), st.floats(-3.1, 3.1), st.floats(0.0, 0.6))
+@settings(deadline=None)
+def test_roll_and_pitch_are_measured_from_the_terrain_whatever_the_heading(roll, pitch, yaw, slope):
+    from scipy.spatial.transform import Rotation
+
+    from hexgait.metrics import _attitude
+
+    ground = Rotation.from_euler("y", -slope)  # up the slope along +x, as the terrain's normal
+    body = ground * Rotation.from_euler("ZYX", [yaw, pitch, roll])
+    normal = ground.apply([0.0, 0.0, 1.0])
+    measured_roll, measured_pitch = _attitude(body.as_quat(scalar_first=True)[None], normal)
+    assert measured_roll[0] == pytest.approx(roll, abs=1e-9)
+    assert measured_pitch[0] == pytest.approx(pitch, abs=1e-9)
 
 
 def test_standing_still_costs_no_mechanical_work_beyond_noise(robot, paper_walk):

@@ -208,7 +208,7 @@ def test_sigkill_of_a_sweep_leaves_no_pool_worker_running(tmp_path):
         "--duration",
         "30",
         "--param",
-        "step_height=0.02:0.05:10",
+        "friction=0.5:1.0:10",  # each point its own model: not batched on threads, run by the pool's processes
     ]
     sweep = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     deadline = time.monotonic() + 60

@@ -176,14 +176,15 @@ def test_a_margin_that_cannot_be_computed_is_null_with_its_count(robot):
 
 
 def _row(**values):
-    base = {"status": "ok", "fell": 0, "speed": 0.01, "lateral_speed": 0.0, "measured_time_s": 6.0}
-    return {**base, "distance_m": 0.06, "lateral_deviation_m": 0.0, **values}
+    base = {"status": "ok", "fell": 0, "commanded_distance_m": 0.06, "progress": 1.0}
+    return {**base, "lateral_deviation_m": 0.0, **values}
 
 
 def test_rough_terrain_passes_only_within_the_progress_band_and_the_lateral_bound():
     assert passed(_row())
-    assert not passed(_row(distance_m=0.076))  # 127 % of the commanded travel is not success
-    assert not passed(_row(distance_m=0.044))  # 73 %
+    assert not passed(_row(progress=1.27))  # 127 % of the commanded travel is not success
+    assert not passed(_row(progress=0.73))
+    assert not passed(_row(progress=None))  # nothing commanded: nothing to get through
     assert not passed(_row(lateral_deviation_m=0.016))  # 27 % sideways
     assert not passed(_row(fell=1))
 

@@ -11,6 +11,11 @@ With τ_j, ω_j the torque and speed of motor j sampled every physics step dt ov
 - ``distance_m`` d: displacement of the body along the commanded direction (the body's x axis if V = 0) at the
   start of the window; ``lateral_deviation_m``: its size across it; ``heading_change_deg``: yaw about the
   terrain normal; ``mean_speed_mps`` = d / T
+- ``commanded_distance_m`` d_c: the commanded (V, ω_z) displacement over T, along that same direction;
+  ``progress`` = d / d_c, null when d_c ≤ 1 mm (turning on the spot); ``heading_error_deg``: the heading change
+  less the commanded ω_z T
+- ``roll_range_deg``, ``pitch_range_deg``: max − min over the window of the body's roll and pitch relative to the
+  terrain's mean surface, sampled at each control tick
 - ``peak_torque_nm``; ``torque_saturation_fraction``: share of motor samples at ≥ 99.9 % of the torque limit
 - ``min_stability_margin_m``: the smallest static margin of the measured centre of mass over the loaded feet
   (normal force ≥ 3 % of the robot's weight), projected along gravity, sampled at each control tick; null when
@@ -59,6 +64,11 @@ class Metrics:
     lateral_deviation_m: float
     heading_change_deg: float
     mean_speed_mps: float
+    commanded_distance_m: float
+    progress: float | None
+    heading_error_deg: float
+    roll_range_deg: float
+    pitch_range_deg: float
     peak_torque_nm: float
     torque_saturation_fraction: float
     min_stability_margin_m: float | None
@@ -100,6 +110,9 @@ def compute_metrics(recording: Recording, robot: RobotDescription, gait: GaitPar
     displacement = body_pos[-1] - body_pos[0]
     distance = float(displacement @ direction)
     commanded = start @ _commanded_displacement(gait, window)
+    commanded_distance = float(commanded @ direction)
+    heading_change = _heading_change(start, _rotation(body_quat[-1]), normal)
+    roll, pitch = _attitude(body_quat[recording.steps_per_tick - 1 :: recording.steps_per_tick], normal)
     body_slide = displacement - commanded
     body_slide = float(np.linalg.norm(body_slide - (body_slide @ normal) * normal))
     foot_slide = _max_slip(foot_force, foot_pos, LOAD_SHARE * weight, normal)
@@ -122,8 +135,13 @@ def compute_metrics(recording: Recording, robot: RobotDescription, gait: GaitPar
         electrical_cost_of_transport=per_metre(electrical_energy),
         distance_m=distance,
         lateral_deviation_m=float(abs(displacement @ across)),
-        heading_change_deg=math.degrees(_heading_change(start, _rotation(body_quat[-1]), normal)),
+        heading_change_deg=math.degrees(heading_change),
         mean_speed_mps=distance / window,
+        commanded_distance_m=commanded_distance,
+        progress=distance / commanded_distance if commanded_distance > _MIN_DISTANCE else None,
+        heading_error_deg=math.degrees(_wrap(heading_change - gait.yaw_rate * window)),
+        roll_range_deg=math.degrees(float(np.ptp(roll))) if len(roll) else 0.0,
+        pitch_range_deg=math.degrees(float(np.ptp(pitch))) if len(pitch) else 0.0,
         peak_torque_nm=float(np.abs(recording.tau).max()),
         torque_saturation_fraction=float(np.mean(np.abs(recording.tau) >= 0.999 * limit)),
         min_stability_margin_m=margin,
@@ -161,6 +179,21 @@ def _heading_change(start: np.ndarray, end: np.ndarray, normal: np.ndarray) -> f
     """Signed angle about ``normal`` from the start body x axis to the end one, both projected on the terrain."""
     a, b = (r[:, 0] - (r[:, 0] @ normal) * normal for r in (start, end))
     return math.atan2(float(normal @ np.cross(a, b)), float(a @ b))
+
+
+def _wrap(angle: float) -> float:
+    """The angle in (−π, π]."""
+    return -((math.pi - angle) % (2.0 * math.pi)) + math.pi
+
+
+def _attitude(body_quat: np.ndarray, normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Roll and pitch (rad) of each orientation (n, 4) in the frame of the terrain's mean surface (its z axis
+    ``normal``, its x axis up the slope)."""
+    ground = np.stack([np.array([normal[2], 0.0, -normal[0]]), np.array([0.0, 1.0, 0.0]), normal], axis=1)
+    relative = np.einsum("ji,njk->nik", ground, np.array([_rotation(q) for q in body_quat]))
+    roll = np.arctan2(relative[:, 2, 1], relative[:, 2, 2])
+    pitch = np.arcsin(np.clip(-relative[:, 2, 0], -1.0, 1.0))
+    return roll, pitch
 
 
 def _measured(array: np.ndarray | None, name: str) -> np.ndarray:

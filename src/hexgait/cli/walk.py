@@ -167,6 +167,12 @@ def print_metrics(result: WalkResult) -> None:
         f"  distance                 {m.distance_m * 1000:9.1f} mm  lateral {m.lateral_deviation_m * 1000:.1f} mm, "
         f"heading change {m.heading_change_deg:.2f}°, mean speed {m.mean_speed_mps * 1000:.2f} mm/s"
     )
+    progress = "n/a (no travel commanded)" if m.progress is None else f"{m.progress:.1%}"
+    print(
+        f"  progress                 {progress:>9} of {m.commanded_distance_m * 1000:.1f} mm commanded, "
+        f"heading error {m.heading_error_deg:.2f}°, roll range {m.roll_range_deg:.2f}°, "
+        f"pitch range {m.pitch_range_deg:.2f}°"
+    )
     print(
         f"  peak torque              {m.peak_torque_nm:9.3f} N·m saturated {m.torque_saturation_fraction:.1%} "
         "of samples"

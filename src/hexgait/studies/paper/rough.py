@@ -21,22 +21,16 @@ LATERAL_SHARE = 0.25  # largest sideways drift, as a share of the commanded trav
 LOW, HIGH = 0.05, 0.075  # m: the paper's "fine" altitudes are ≤ LOW, its failing ones ≥ HIGH
 
 
-def commanded_travel(row: Row) -> float:
-    """The distance the commanded body speed covers in the measured window, m."""
-    return math.hypot(row["speed"], row["lateral_speed"]) * row["measured_time_s"]
-
-
-def progress(row: Row) -> float:
-    """Distance along the commanded direction over the commanded travel."""
-    return row["distance_m"] / commanded_travel(row)
-
-
 def passed(row: Row) -> bool:
     """No fall, progress within the band, lateral drift within its share of the commanded travel."""
     if row["status"] != "ok" or row["fell"]:
         return False
     low, high = PROGRESS_BAND
-    return low <= progress(row) <= high and row["lateral_deviation_m"] <= LATERAL_SHARE * commanded_travel(row)
+    return (
+        row["progress"] is not None
+        and low <= row["progress"] <= high
+        and row["lateral_deviation_m"] <= LATERAL_SHARE * row["commanded_distance_m"]
+    )
 
 
 def summarise(group: list[Row]) -> dict[str, Any]:
@@ -44,7 +38,7 @@ def summarise(group: list[Row]) -> dict[str, Any]:
     ok = ok_rows(group)
     passes = sum(passed(r) for r in group)
     pass_low, pass_high = wilson_interval(passes, len(group))
-    mean, low, high = mean_interval([progress(r) for r in ok])
+    mean, low, high = mean_interval([r["progress"] for r in ok if r["progress"] is not None])
     return {
         "runs": len(group),
         "failed_to_simulate": len(group) - len(ok),
