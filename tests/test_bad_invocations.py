@@ -873,7 +873,7 @@ def test_bad_invocation(bad: Case, tmp_path: Path) -> None:
 CLOSED_STDOUT = [
     pytest.param("gait --json", 10, id="gait-json-head-c-10"),
     pytest.param("gait --gait tripod --cycles 20", 10, id="gait-text-head-c-10"),
-    pytest.param(f"walk {FAST} --json", 1, id="walk-json-head-c-1"),
+    pytest.param(f"walk {FAST} --json", 0, id="walk-json-reader-gone"),  # `| true`: closed before a byte is written
     pytest.param("--help", 10, id="help-head-c-10"),
     pytest.param("gait --json", None, id="gait-json-to-dev-full"),
     pytest.param("robot --json", None, id="robot-json-to-dev-full"),
@@ -887,7 +887,9 @@ CLOSED_STDOUT = [
 
 @pytest.mark.parametrize(("argv", "head"), CLOSED_STDOUT)
 def test_closed_or_full_stdout(argv: str, head: int | None, tmp_path: Path) -> None:
-    """`hexgait … | head -c N` (the reader leaves after N bytes) or `hexgait … > /dev/full`."""
+    """`hexgait … | head -c N` (the reader leaves after N bytes; a small output may be written whole before, so the
+    cases that must meet a closed pipe print more than a pipe holds, or find it closed from the start) or
+    `hexgait … > /dev/full`."""
     if head is None:
         with open("/dev/full", "w") as full:
             outcome = hexgait(shlex.split(argv), tmp_path, stdout=full.fileno())
