@@ -58,6 +58,7 @@ LAYERS = {
     "plots": 11,
     "envs": 11,
     "replay": 11.5,
+    "compare": 11.6,
     "viewer": 11.7,
     "studies": 12,
     "cli": 13,
@@ -153,6 +154,7 @@ def test_the_hardware_the_scenario_and_the_kinematics_import_without_mujoco():
         "hexgait.metrics",
         "hexgait.recording",
         "hexgait.urdf",
+        "hexgait.compare",  # a hardware log is compared without the physics
         "hexgait.cli",  # the command line loads the physics only for a command that needs it
     ],
 )

@@ -8,12 +8,12 @@ from collections.abc import Sequence
 from typing import Any
 
 from hexgait import __version__
-from hexgait.cli import gait, hardware, kinematics, robot, studies, view, walk
+from hexgait.cli import compare, gait, hardware, kinematics, robot, studies, view, walk
 from hexgait.cli.arguments import Parser, protect_number_lists
 from hexgait.errors import FaultError, HexgaitError
 from hexgait.fingerprint import source_fingerprint
 
-_COMMANDS = (robot, kinematics, gait, walk, view, studies, hardware)
+_COMMANDS = (robot, kinematics, gait, walk, view, compare, studies, hardware)
 
 
 class _Version(argparse.Action):
