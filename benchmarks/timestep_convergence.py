@@ -42,7 +42,8 @@ ensembles (like rough ground) instead of single-walk convergence.
 Formulations are tried by wrapping ``hexgait.physics.simulation.build_scene`` (and, for steps below the 10 µs it
 accepts, setting the step after compiling). ``first-release`` below is the first release's formulation
 (implicitfast with 3 noslip iterations at 0.25 ms / 2 ms); the library's default now is ``rk4+impratio100`` at
-1.25 ms for ``coppeliasim`` and ``implicitfast+impratio100`` at 2.5 ms for ``mx106`` (docs/physics.md).
+1 ms for ``coppeliasim`` and ``implicitfast+impratio100`` at 2.5 ms for ``mx106`` (docs/physics.md; 1.25 ms, an
+earlier choice for ``coppeliasim``, is kept in its ladder: it misses slope:20 by 4 %).
 """
 
 from __future__ import annotations
@@ -558,7 +559,7 @@ def run_all(jobs: list[Job], workers: int, cache: Path | None, label: str) -> di
             results[row["key"]] = row
     todo = sorted({j.key: j for j in jobs if j.key not in results}.values(), key=lambda j: -j.cost())
     total_cost = sum(j.cost() for j in todo) or 1.0
-    print(f"[{label}] {len(jobs)} walks, {len(jobs) - len(todo)} from the cache, {len(todo)} to run", flush=True)
+    print(f"[{label}] {len(jobs)} walks, {len(jobs) - len(todo)} from the cache, {len(todo)} to run", file=sys.stderr, flush=True)
     started, done_cost = time.perf_counter(), 0.0
     with Pool(workers, maxtasksperchild=8) as pool:
         for k, row in enumerate(pool.imap_unordered(run_job, todo, chunksize=1), 1):
@@ -576,6 +577,7 @@ def run_all(jobs: list[Job], workers: int, cache: Path | None, label: str) -> di
                 f"{j['terrain']} {j['timestep'] * 1000:g} ms"
                 + (f" start clearance {j['clearance'] * 1000:g} mm" if j.get("clearance") is not None else "")
                 + f": {status}",
+                file=sys.stderr,
                 flush=True,
             )
     return results
@@ -598,7 +600,8 @@ def time_walks(servo: str, picks: list[tuple[str, float]], repeats: int) -> dict
     for (name, dt), best in timings.items():
         print(
             f"  [timing] {name} at {dt * 1000:g} ms: flat {best['flat']:.2f} s (CPU {best['flat cpu']:.2f} s), "
-            f"slope:20 {best['slope:20']:.2f} s (CPU {best['slope:20 cpu']:.2f} s)"
+            f"slope:20 {best['slope:20']:.2f} s (CPU {best['slope:20 cpu']:.2f} s)",
+            file=sys.stderr,
         )
     return timings
 
@@ -904,7 +907,7 @@ def main() -> None:
         for servo in servos
     ]
     results = run_all([j for s in studies for j in s.jobs()], args.workers, args.cache, "+".join(servos))
-    print(f"walks done in {time.perf_counter() - started:.0f} s", flush=True)
+    print(f"walks done in {time.perf_counter() - started:.0f} s", file=sys.stderr, flush=True)
 
     summaries = []
     for study in studies:

@@ -436,7 +436,7 @@ CASES = [
     bad_robot("no-load-speed-1e300", "no_load_speed_rpm = 45.0", "no_load_speed_rpm = 1e300"),
     bad_robot("rotor-inertia-1e300", "rotor_inertia = 1.0e-7", "rotor_inertia = 1e300"),
     bad_robot("servo-friction-inf", "friction = 0.05", "friction = inf"),
-    bad_robot("firmware-p-gain-inf", "firmware_p_gain = 32", "firmware_p_gain = inf"),
+    bad_robot("firmware-p-gain-inf", "p_gain = 32", "p_gain = inf"),
     bad_robot("body-mass-true", "mass = 1.5", "mass = true"),
     bad_robot("gait-body-mass-true", "mass = 1.5", "mass = true", command="gait"),
     bad_robot("body-mass-string", "mass = 1.5", 'mass = "1.5"'),
