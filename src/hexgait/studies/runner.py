@@ -1,10 +1,12 @@
-"""Running a sweep: every point one walk, on a local process pool or a Ray cluster, into a results store.
+"""Running a sweep: every point one walk, on a local process pool, a Ray cluster or MuJoCo Warp's batched worlds (a
+GPU), into a results store.
 
 A point that raises fails its own row (``status = failed``, the message in ``error``), never the sweep. Points
 already in the store, computed by the same code (:func:`~hexgait.fingerprint.source_fingerprint`), are skipped, so
 a sweep that was stopped — even by SIGKILL — resumes where it stopped; rows computed by other code are stale and
 are run again. The results are the same whatever the backend and the number of workers: each point is a
-deterministic simulation, and only the wall-time columns differ.
+deterministic simulation, and only the wall-time columns differ — except on the warp backend, whose single
+precision moves the metrics by about 1e-3 of their value (docs/warp.md).
 """
 
 from __future__ import annotations
@@ -37,10 +39,11 @@ from hexgait.scenario import effective_parameters, walk_settings
 from hexgait.studies.progress import Progress
 from hexgait.studies.store import ResultsStore
 
-BACKENDS = ("local", "ray")
+BACKENDS = ("local", "ray", "warp")
 _WORKER_RETRIES = 2  # times a point is resubmitted after the process running it died
 _CONNECT_TIMEOUT = 10.0  # s to reach a Ray cluster's address
 _BATCH_PER_WORKER = 4  # points per thread in one batch: large enough to keep the cores busy, small for progress
+_WARP_WORLDS = 256  # points in one MuJoCo Warp batch: their recordings are held in memory together
 _PR_SET_PDEATHSIG = 1  # Linux prctl option: the signal a process gets when its parent dies
 
 
@@ -94,8 +97,8 @@ def _robot(path: str) -> Any:
 
 @dataclass(frozen=True)
 class Execution:
-    """Where and how points run: ``local`` or ``ray``, how many workers (None: every core), a Ray cluster's
-    address (None: a local Ray), and whether to show progress."""
+    """Where and how points run: ``local``, ``ray`` or ``warp``, how many workers (None: every core), a Ray
+    cluster's address (None: a local Ray), and whether to show progress."""
 
     backend: str = "local"
     workers: int | None = None
@@ -161,7 +164,7 @@ def run_sweep(
     started = time.perf_counter()
     meter = Progress(len(todo), label, enabled=execution.progress)
     failed, simulated = 0, 0.0
-    run = _run_ray if execution.backend == "ray" else _run_local
+    run = {"local": _run_local, "ray": _run_ray, "warp": _run_warp}[execution.backend]
     for row in run(todo, workers, execution.address):
         store.write(row)
         failed += row["status"] == "failed"
@@ -185,11 +188,11 @@ def _run_local(points: Sequence[Point], workers: int, address: str | None) -> It
     yield from _run_pool(alone, workers)
 
 
-def _batches(points: Sequence[Point], workers: int) -> tuple[list[list[Point]], list[Point]]:
-    """Points in batches of one :class:`~hexgait.physics.batch.BatchKey` (each at most :data:`_BATCH_PER_WORKER`
-    points a worker), and the points that run alone: with a fixed gait of their own, or a settings error (which
-    their row reports)."""
-    if workers < 2 or len(points) < 2:
+def _batches(points: Sequence[Point], workers: int, size: int | None = None) -> tuple[list[list[Point]], list[Point]]:
+    """Points in batches of one :class:`~hexgait.physics.batch.BatchKey` (each at most ``size`` points; None:
+    :data:`_BATCH_PER_WORKER` a worker, and no batches for one worker), and the points that run alone: with a fixed
+    gait of their own, or a settings error (which their row reports)."""
+    if len(points) < 2 or (size is None and workers < 2):
         return [], list(points)
     from hexgait.physics.batch import batch_key
 
@@ -206,7 +209,7 @@ def _batches(points: Sequence[Point], workers: int) -> tuple[list[list[Point]], 
             alone.append(point)
             continue
         groups.setdefault(key, []).append(point)
-    size = _BATCH_PER_WORKER * workers
+    size = size or _BATCH_PER_WORKER * workers
     batches: list[list[Point]] = []
     for group in groups.values():
         if len(group) < 2:
@@ -216,16 +219,23 @@ def _batches(points: Sequence[Point], workers: int) -> tuple[list[list[Point]], 
     return batches, alone
 
 
-def run_batch(points: Sequence[Point], threads: int) -> Iterator[dict[str, Any]]:
-    """Simulate points that share a model together (:func:`~hexgait.physics.batch.simulate_batch`) and return
-    their rows, each as :func:`run_point` would give it."""
+def run_batch(points: Sequence[Point], threads: int, on_warp: bool = False) -> Iterator[dict[str, Any]]:
+    """Simulate points that share a model together — on ``threads`` threads of C MuJoCo
+    (:func:`~hexgait.physics.batch.simulate_batch`), or ``on_warp`` as the worlds of one MuJoCo Warp model on its
+    default device (:func:`~hexgait.physics.warp.simulate_worlds`) — and return their rows, each as
+    :func:`run_point` would give it."""
     from hexgait.metrics import compute_metrics
     from hexgait.physics.batch import simulate_batch
 
     started = time.perf_counter()
     robot = _robot(points[0].robot)
     settings = [walk_settings(p.params) for p in points]
-    simulations = simulate_batch(robot, settings, threads)
+    if on_warp:
+        from hexgait.physics.warp import simulate_worlds
+
+        simulations = simulate_worlds(robot, settings)
+    else:
+        simulations = simulate_batch(robot, settings, threads)
     share = (time.perf_counter() - started) / len(points)
     for point, walk, simulation in zip(points, settings, simulations, strict=True):
         row: dict[str, Any] = {
@@ -340,6 +350,25 @@ def _worker_died(point: Point) -> dict[str, Any]:
         ),
         "point_wall_time_s": None,
     }
+
+
+def _run_warp(points: Sequence[Point], workers: int, address: str | None) -> Iterator[dict[str, Any]]:
+    """Walks that share a model and a length run as the worlds of one MuJoCo Warp model (:data:`_WARP_WORLDS` at
+    most at a time) on its default device, a GPU when there is one; the others as on the local backend. A batch
+    MuJoCo Warp cannot simulate faithfully (a heightfield) refuses the sweep before anything runs."""
+    try:
+        from hexgait.physics.warp import check_walk
+    except ModuleNotFoundError as exc:
+        if exc.name not in ("warp", "mujoco_warp"):
+            raise
+        raise HexgaitError("the warp backend needs MuJoCo Warp: pip install 'hexgait[gpu]'") from None
+    batches, alone = _batches(points, workers, _WARP_WORLDS)
+    for batch in batches:
+        check_walk(walk_settings(batch[0].params))
+    with _stdout_to_stderr():  # Warp prints what it compiles to standard output; that is for --json alone
+        for batch in batches:
+            yield from run_batch(batch, workers, on_warp=True)
+    yield from _run_local(alone, workers, None)
 
 
 def _run_ray(points: Sequence[Point], workers: int, address: str | None) -> Iterator[dict[str, Any]]:
