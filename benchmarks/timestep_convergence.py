@@ -559,7 +559,11 @@ def run_all(jobs: list[Job], workers: int, cache: Path | None, label: str) -> di
             results[row["key"]] = row
     todo = sorted({j.key: j for j in jobs if j.key not in results}.values(), key=lambda j: -j.cost())
     total_cost = sum(j.cost() for j in todo) or 1.0
-    print(f"[{label}] {len(jobs)} walks, {len(jobs) - len(todo)} from the cache, {len(todo)} to run", file=sys.stderr, flush=True)
+    print(
+        f"[{label}] {len(jobs)} walks, {len(jobs) - len(todo)} from the cache, {len(todo)} to run",
+        file=sys.stderr,
+        flush=True,
+    )
     started, done_cost = time.perf_counter(), 0.0
     with Pool(workers, maxtasksperchild=8) as pool:
         for k, row in enumerate(pool.imap_unordered(run_job, todo, chunksize=1), 1):

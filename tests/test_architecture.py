@@ -136,7 +136,8 @@ def test_mujoco_is_imported_only_inside_its_fence():
     outside = [
         name
         for name, path in _modules().items()
-        if _unit(name) not in MUJOCO_FENCE and any(m == "mujoco" or m.startswith("mujoco.") for m in _imports(path))
+        if _unit(name) not in MUJOCO_FENCE
+        and any(m.split(".")[0] in ("mujoco", "mujoco_warp", "warp") for m in _imports(path))
     ]
     assert not outside
 

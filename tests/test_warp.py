@@ -104,6 +104,18 @@ def test_a_warp_sweep_gives_the_rows_of_a_local_one(tmp_path):
         assert warp_row["distance_m"] == pytest.approx(local_row["distance_m"], rel=1e-2)
 
 
+def test_rows_computed_on_warp_are_never_reused_by_c_mujoco(tmp_path):
+    points = make_points([{**FAST, "step_height": h} for h in (0.025, 0.05)])  # one Warp batch
+    with ResultsStore(tmp_path / "r.sqlite") as store:
+        run_sweep(points, store, Execution("warp", workers=1, progress=False))
+        again_on_warp = run_sweep(points, store, Execution("warp", workers=1, progress=False))
+        on_c = run_sweep(points, store, Execution("local", workers=1, progress=False))
+        after_c_on_warp = run_sweep(points, store, Execution("warp", workers=1, progress=False))
+    assert again_on_warp.ran == 0  # a Warp sweep reuses its own rows ...
+    assert on_c.ran == 2 and on_c.stale == 2  # ... C MuJoCo does not: float32, 1e-3 apart
+    assert after_c_on_warp.ran == 0  # and a Warp sweep takes C MuJoCo's rows, the more accurate
+
+
 def test_sweep_command_line_on_warp(tmp_path):
     db = str(tmp_path / "r.sqlite")
     common = ["sweep", "--db", db, "--backend", "warp", "--servo", "mx106", "--duration", "0.5", "--settle-time"]

@@ -89,7 +89,12 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 def _add_execution_options(parser: argparse.ArgumentParser) -> None:
     group = parser.add_argument_group("execution")
-    group.add_argument("--backend", default="local", choices=BACKENDS, help="local process pool or ray (default local)")
+    group.add_argument(
+        "--backend",
+        default="local",
+        choices=BACKENDS,
+        help="local process pool, Ray cluster or MuJoCo Warp (default local)",
+    )
     group.add_argument("--workers", metavar="N", help=f"parallel workers (default: every core, {os.cpu_count()})")
     group.add_argument("--address", metavar="HOST:PORT", help="an existing Ray cluster (default: start a local one)")
 

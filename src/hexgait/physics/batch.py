@@ -22,7 +22,7 @@ from hexgait import budget
 from hexgait.controllers.base import OpenLoopController
 from hexgait.controllers.registry import make_controller
 from hexgait.description import RobotDescription
-from hexgait.physics.model import build_scene
+from hexgait.physics.model import Scene, build_scene
 from hexgait.physics.sensing import recording
 from hexgait.physics.simulation import _BYTES_PER_STEP, _STATE, Simulation, place_standing, simulate
 from hexgait.run_statistics import RunStatistics
@@ -80,23 +80,16 @@ def simulate_batch(
     members, states, controls, plans = [], [], [], []
     for index, settings in enumerate(walks):
         try:
-            controller = make_controller(settings.controller, robot, settings.gait)
-            if not isinstance(controller, OpenLoopController):
-                raise ValueError(f"controller {settings.controller!r} is not open loop: it cannot be batched")
-            stance, plan = controller.stance(), controller.plan(key.gait_ticks)
+            walk = prepare_walk(robot, scene, key, settings)
         except Exception as exc:  # the walk's own refusal, as simulate() would raise it
             results[index] = exc
             continue
-        data = mujoco.MjData(model)
-        place_standing(scene, data, stance, settings.heading)
         state = np.empty(mujoco.mj_stateSize(model, _STATE))
-        mujoco.mj_getState(model, data, state, _STATE)
-        targets = np.concatenate([np.repeat(stance.q.reshape(1, 24), key.settle_ticks, 0), plan.q.reshape(-1, 24)])
-        contacts = np.concatenate([np.ones((key.settle_ticks, 6), bool), plan.contact])
+        mujoco.mj_getState(model, walk.data, state, _STATE)
         members.append(index)
         states.append(state)
-        controls.append(np.repeat(targets, key.steps_per_tick, axis=0))
-        plans.append((targets, contacts))
+        controls.append(np.repeat(walk.targets, key.steps_per_tick, axis=0))
+        plans.append((walk.targets, walk.contacts))
     if members:
         started = time.perf_counter()
         datas = [mujoco.MjData(model) for _ in range(max(1, nthread))]
@@ -127,6 +120,30 @@ def simulate_batch(
             )
             results[index] = Simulation(measured, RunStatistics(steps * key.timestep, steps, wall), scene, settings)
     return [r if r is not None else RuntimeError("a walk of the batch was not simulated") for r in results]
+
+
+@dataclass(frozen=True, eq=False)
+class PreparedWalk:
+    """A walk of a batch before it runs: MuJoCo's data with the robot set down standing, and the joint targets
+    (ticks, 24) and planned contacts (ticks, 6) of every control tick, settling included."""
+
+    data: mujoco.MjData
+    targets: np.ndarray
+    contacts: np.ndarray
+
+
+def prepare_walk(robot: RobotDescription, scene: Scene, key: BatchKey, settings: WalkSettings) -> PreparedWalk:
+    """The start and the commands of one walk of a batch, as :func:`~hexgait.physics.simulation.simulate` would
+    run it; a controller that is not open loop, or a target the robot cannot follow, raises."""
+    controller = make_controller(settings.controller, robot, settings.gait)
+    if not isinstance(controller, OpenLoopController):
+        raise ValueError(f"controller {settings.controller!r} is not open loop: it cannot be batched")
+    stance, plan = controller.stance(), controller.plan(key.gait_ticks)
+    data = mujoco.MjData(scene.model)
+    place_standing(scene, data, stance, settings.heading)
+    targets = np.concatenate([np.repeat(stance.q.reshape(1, 24), key.settle_ticks, 0), plan.q.reshape(-1, 24)])
+    contacts = np.concatenate([np.ones((key.settle_ticks, 6), bool), plan.contact])
+    return PreparedWalk(data, targets, contacts)
 
 
 def _sound(model: mujoco.MjModel, states: np.ndarray) -> bool:

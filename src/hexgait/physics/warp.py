@@ -39,14 +39,12 @@ import warp as wp
 from mujoco_warp._src import forward as mjw_forward
 
 from hexgait import budget
-from hexgait.controllers.base import OpenLoopController
-from hexgait.controllers.registry import make_controller
 from hexgait.description import RobotDescription
 from hexgait.errors import HexgaitError
-from hexgait.physics.batch import BatchKey, batch_key
+from hexgait.physics.batch import BatchKey, batch_key, prepare_walk
 from hexgait.physics.model import Scene, build_scene
 from hexgait.physics.sensing import recording
-from hexgait.physics.simulation import _BYTES_PER_STEP, DivergenceError, Simulation, place_standing
+from hexgait.physics.simulation import _BYTES_PER_STEP, DivergenceError, Simulation
 from hexgait.run_statistics import RunStatistics
 from hexgait.settings import WalkSettings
 
@@ -82,6 +80,16 @@ def describe_device(name: str | None = None) -> str:
     """The device and what it is, e.g. ``cuda:0 (NVIDIA H100 80GB HBM3)``; None: :func:`default_device`."""
     device = _device(name)
     return f"{device} ({device.name})"
+
+
+def computed_by() -> str:
+    """What a row computed on MuJoCo Warp records as the code that computed it: the source fingerprint and MuJoCo
+    Warp's version, so that a sweep on C MuJoCo never reuses it (float32, within about 1e-3: docs/warp.md)."""
+    from importlib.metadata import version
+
+    from hexgait.fingerprint import source_fingerprint
+
+    return f"{source_fingerprint()}+mujoco-warp-{version('mujoco-warp')}"
 
 
 def check_walk(settings: WalkSettings) -> None:
@@ -163,16 +171,9 @@ def _device(name: str | None) -> Any:
 
 
 def _prepare(robot: RobotDescription, scene: Scene, key: BatchKey, index: int, settings: WalkSettings) -> _World:
-    """The walk's start state and controls, made as :func:`~hexgait.physics.batch.simulate_batch` makes them."""
-    controller = make_controller(settings.controller, robot, settings.gait)
-    if not isinstance(controller, OpenLoopController):
-        raise ValueError(f"controller {settings.controller!r} is not open loop: it cannot be batched")
-    stance, plan = controller.stance(), controller.plan(key.gait_ticks)
-    data = mujoco.MjData(scene.model)
-    place_standing(scene, data, stance, settings.heading)
-    targets = np.concatenate([np.repeat(stance.q.reshape(1, 24), key.settle_ticks, 0), plan.q.reshape(-1, 24)])
-    contacts = np.concatenate([np.ones((key.settle_ticks, 6), bool), plan.contact])
-    return _World(index, data.qpos.copy(), targets, contacts, key.settle_ticks + settings.warmup_ticks)
+    """The walk's start state and controls, as :func:`~hexgait.physics.batch.simulate_batch` makes them."""
+    walk = prepare_walk(robot, scene, key, settings)
+    return _World(index, walk.data.qpos.copy(), walk.targets, walk.contacts, key.settle_ticks + settings.warmup_ticks)
 
 
 def _run(

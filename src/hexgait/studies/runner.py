@@ -154,13 +154,13 @@ def run_sweep(
     check_execution(execution)
     workers = execution.workers or os.cpu_count() or 1
     unique = list({p.key: p for p in points}.values())
-    fingerprint = source_fingerprint()
+    accepted = _accepted_fingerprints(execution.backend)
     stored = store.fingerprints()
-    current = {key for key, f in store.fingerprints("ok").items() if f == fingerprint}
+    current = {key for key, f in store.fingerprints("ok").items() if f in accepted}
     if not retry_failed:
-        current |= {key for key, f in store.fingerprints("failed").items() if f == fingerprint}
+        current |= {key for key, f in store.fingerprints("failed").items() if f in accepted}
     todo = [p for p in unique if p.key not in current]
-    stale = sum(p.key in stored and stored[p.key] != fingerprint for p in todo)
+    stale = sum(p.key in stored and stored[p.key] not in accepted for p in todo)
     started = time.perf_counter()
     meter = Progress(len(todo), label, enabled=execution.progress)
     failed, simulated = 0, 0.0
@@ -174,6 +174,15 @@ def run_sweep(
     return SweepSummary(
         len(unique), len(unique) - len(todo), len(todo), failed, stale, time.perf_counter() - started, simulated
     )
+
+
+def _accepted_fingerprints(backend: str) -> set[str]:
+    """The code whose rows a sweep on ``backend`` reuses: this code on C MuJoCo; a Warp sweep also its own rows."""
+    if backend != "warp":
+        return {source_fingerprint()}
+    from hexgait.physics.warp import computed_by
+
+    return {source_fingerprint(), computed_by()}
 
 
 def _run_local(points: Sequence[Point], workers: int, address: str | None) -> Iterator[dict[str, Any]]:
@@ -231,17 +240,17 @@ def run_batch(points: Sequence[Point], threads: int, on_warp: bool = False) -> I
     robot = _robot(points[0].robot)
     settings = [walk_settings(p.params) for p in points]
     if on_warp:
-        from hexgait.physics.warp import simulate_worlds
+        from hexgait.physics.warp import computed_by, simulate_worlds
 
-        simulations = simulate_worlds(robot, settings)
+        simulations, fingerprint = simulate_worlds(robot, settings), computed_by()
     else:
-        simulations = simulate_batch(robot, settings, threads)
+        simulations, fingerprint = simulate_batch(robot, settings, threads), source_fingerprint()
     share = (time.perf_counter() - started) / len(points)
     for point, walk, simulation in zip(points, settings, simulations, strict=True):
         row: dict[str, Any] = {
             "key": point.key,
             "hexgait_version": __version__,
-            "source_fingerprint": source_fingerprint(),
+            "source_fingerprint": fingerprint,
             "robot": robot.name,
             **effective_parameters(point.params),
         }
