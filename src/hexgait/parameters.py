@@ -322,7 +322,8 @@ _PARAMETERS = [
         "timestep",
         low=1e-5,
         high=0.01,
-        default_text="the servo law's: 0.25 ms coppeliasim, 2 ms mx106",
+        default_text="the servo law's: "
+        + ", ".join(f"{law.default_timestep * 1000:g} ms {name}" for name, law in SERVO_LAWS.items()),
     ),
     Parameter(
         "settle_time",
