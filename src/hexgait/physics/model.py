@@ -36,6 +36,8 @@ _INTEGRATORS = {
 _GROUND_BITS, _ROBOT_BITS = 1, 2
 _TOUCH_SITE_SCALE = 1.2  # the touch zone is a little larger than the foot ball
 _HFIELD_BASE = 0.05  # m of solid below the lowest heightfield point
+_BOX_BASE = 0.05  # m of solid below the floor under a terrain's box
+GROUND = "world"  # the body whose geoms are the ground: the world's own are the terrain's and nothing else
 
 
 @dataclass(frozen=True, eq=False)
@@ -105,11 +107,11 @@ def build_scene(
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.option.impratio = IMPRATIO
     _add_visuals(spec)
-    ground = add_ground(spec, terrain)
-    ground.friction = [friction, 0.005, 0.0001]
-    ground.contype, ground.conaffinity = _GROUND_BITS, _ROBOT_BITS
-    ground.material = "ground"
-    ground.priority = 1  # its friction, not the mix of both geoms (MuJoCo takes the max), governs contacts
+    for ground in add_ground(spec, terrain):
+        ground.friction = [friction, 0.005, 0.0001]
+        ground.contype, ground.conaffinity = _GROUND_BITS, _ROBOT_BITS
+        ground.material = "ground" if ground.name == "ground" else "box"
+        ground.priority = 1  # its friction, not the mix of both geoms (MuJoCo takes the max), governs contacts
     torso = _add_robot(spec, robot, law)
     _add_sensors(spec, torso)
     try:
@@ -124,16 +126,18 @@ def build_scene(
     return Scene(model, spec, robot, terrain, servo, friction, timestep, qpos_index, sensors)
 
 
-def add_ground(spec: mujoco.MjSpec, terrain: Terrain) -> mujoco.MjsGeom:
-    """The terrain's geom: a plane (pitched by its slope about the world y axis) or a heightfield."""
+def add_ground(spec: mujoco.MjSpec, terrain: Terrain) -> list[mujoco.MjsGeom]:
+    """The terrain's geoms, all the world body's own (contact sensors find the ground by it): ``ground``, a plane
+    (pitched by its slope about the world y axis) or a heightfield, then its boxes, ``ground_box_K``."""
     if terrain.heights is None:
         half = terrain.slope / 2.0
-        return spec.worldbody.add_geom(
+        plane = spec.worldbody.add_geom(
             name="ground",
             type=mujoco.mjtGeom.mjGEOM_PLANE,
             size=[PLANE_HALF_SIZE, PLANE_HALF_SIZE, 0.1],
             quat=[math.cos(-half), 0.0, math.sin(-half), 0.0],
         )
+        return [plane, *_add_boxes(spec, terrain.boxes)]
     low, high = float(terrain.heights.min()), float(terrain.heights.max())
     half_x, half_y = terrain.half_extent
     spec.add_hfield(
@@ -143,9 +147,29 @@ def add_ground(spec: mujoco.MjSpec, terrain: Terrain) -> mujoco.MjsGeom:
         ncol=terrain.heights.shape[1],
         userdata=terrain.heights.ravel().tolist(),
     )
-    return spec.worldbody.add_geom(
-        name="ground", type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname="terrain", pos=[0.0, 0.0, low]
-    )
+    return [
+        spec.worldbody.add_geom(
+            name="ground", type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname="terrain", pos=[0.0, 0.0, low]
+        )
+    ]
+
+
+def _add_boxes(spec: mujoco.MjSpec, boxes: np.ndarray | None) -> list[mujoco.MjsGeom]:
+    """Box geoms of the boxes (n, 2, 3) on the floor, each reaching ``_BOX_BASE`` below it: a block of height 0
+    is still a box."""
+    if boxes is None:
+        return []
+    lower, upper = boxes[:, 0].copy(), boxes[:, 1]
+    lower[:, 2] -= _BOX_BASE
+    return [
+        spec.worldbody.add_geom(
+            name=f"ground_box_{k}",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=((high - low) / 2).tolist(),
+            pos=((high + low) / 2).tolist(),
+        )
+        for k, (low, high) in enumerate(zip(lower, upper, strict=True))
+    ]
 
 
 def _add_visuals(spec: mujoco.MjSpec) -> None:
@@ -159,6 +183,7 @@ def _add_visuals(spec: mujoco.MjSpec) -> None:
         rgb2=[0.62, 0.65, 0.68],
     )
     spec.add_material(name="ground", textures=["", "grid"], texrepeat=[40, 40])  # slot 1: the RGB texture
+    spec.add_material(name="box", rgba=[0.55, 0.58, 0.62, 1.0])  # a terrain's boxes, plain: their edges show
     # A spot light that follows the robot: crisp shadows without the artefacts of a directional light's huge map.
     spec.worldbody.add_light(
         pos=[0, 0, 2.0],
@@ -326,9 +351,9 @@ def _add_sensors(spec: mujoco.MjSpec, torso: mujoco.MjsBody) -> None:
             name=f"footspin_{leg}", type=sensor.mjSENS_FRAMEANGVEL, objtype=obj.mjOBJ_SITE, objname=f"{leg}_foot"
         )
     for leg in LEG_NAMES:  # the foot's contact force in the contact frame: normal, then two tangential
-        _contact_sensor(spec, f"grf_{leg}", (obj.mjOBJ_GEOM, f"{leg}_foot"), (obj.mjOBJ_GEOM, "ground"), _FORCE)
+        _contact_sensor(spec, f"grf_{leg}", (obj.mjOBJ_GEOM, f"{leg}_foot"), (obj.mjOBJ_BODY, GROUND), _FORCE)
     _contact_sensor(spec, "self_contacts", (obj.mjOBJ_XBODY, TORSO), (obj.mjOBJ_XBODY, TORSO), _FOUND)
-    _contact_sensor(spec, "body_ground_contacts", (obj.mjOBJ_BODY, TORSO), (obj.mjOBJ_GEOM, "ground"), _FOUND)
+    _contact_sensor(spec, "body_ground_contacts", (obj.mjOBJ_BODY, TORSO), (obj.mjOBJ_BODY, GROUND), _FOUND)
 
 
 _FOUND, _FORCE = 1, 2  # contact sensor data: the number of matching contacts; the force of the first

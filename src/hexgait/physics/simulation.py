@@ -231,7 +231,13 @@ def place_standing(scene: Scene, data: mujoco.MjData, stance: Command, heading: 
     """Put the robot in ``stance``, the feet just above the ground, the body level on the terrain's mean surface."""
     terrain = scene.terrain
     rotation = start_orientation(terrain, heading)
-    if terrain.heights is None:
+    if terrain.boxes is not None:
+        # Lift the body until every home foot's ball is above the highest box within its radius.
+        feet = (rotation @ stance.feet_body.T).T
+        radius = max(leg.foot_radius for leg in scene.robot.legs)
+        ground = float(np.max(terrain.highest_box_near(feet[:, 0], feet[:, 1], radius)))
+        position = np.array([0.0, 0.0, ground - float(np.min(feet[:, 2])) + _CLEARANCE])
+    elif terrain.heights is None:
         lowest = -float(np.min(stance.feet_body[:, 2]))  # the body above its lowest foot
         position = terrain.normal * (lowest + _CLEARANCE)
     else:

@@ -1,5 +1,6 @@
-"""The ground a terrain kind describes: a plane (flat, or inclined along +x) or a square heightfield centred on
-the world origin, where the robot starts. Plain data and geometry; the physics builds its MuJoCo geom."""
+"""The ground a terrain kind describes: a plane (flat, or inclined along +x), a square heightfield centred on the
+world origin, where the robot starts, or boxes with vertical sides standing on the horizontal floor. Plain data and
+geometry; the physics builds its MuJoCo geoms."""
 
 from __future__ import annotations
 
@@ -14,6 +15,8 @@ from hexgait.errors import HexgaitError
 
 DEFAULT_GRID_SPACING = 0.05  # m between heightfield points
 PLANE_HALF_SIZE = 10.0  # m: a plane's extent; a robot beyond it has left the ground model
+PATCH_EXTENT = 4.0  # m, side of the square patch of a generated terrain (rough, rocks, blocks, curb, stairs)
+_CHUNK = 1024  # points tested against all the boxes at once in height queries
 
 
 class TerrainError(HexgaitError):
@@ -29,12 +32,19 @@ class Terrain:
         slope: inclination of a plane about the world y axis, rising along +x, rad (0 for heightfields).
         heights: heightfield altitudes, shape (rows along y, columns along x), m; ``None`` for planes.
         grid_spacing: distance between heightfield points, m.
+        boxes: solid boxes with vertical sides on the horizontal floor (z = 0), each its lower and upper corner,
+            shape (n, 2, 3), world frame, m; ``None`` for none. Exact: the grid spacing does not apply to them.
     """
 
     spec: str
     slope: float = 0.0
     heights: np.ndarray | None = field(default=None, repr=False)
     grid_spacing: float = DEFAULT_GRID_SPACING
+    boxes: np.ndarray | None = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.boxes is not None and (self.heights is not None or self.slope != 0.0):
+            raise ValueError("boxes stand on the horizontal floor: a terrain with boxes has no heightfield or slope")
 
     @property
     def normal(self) -> np.ndarray:
@@ -43,15 +53,22 @@ class Terrain:
 
     @property
     def half_extent(self) -> tuple[float, float]:
-        """Half the size of the ground along x and y, m."""
+        """Half the size of the ground along x and y, m: a plane's, a heightfield's, or that of the square centred
+        on the origin that the boxes reach."""
+        if self.boxes is not None:
+            reach = np.abs(self.boxes[:, :, :2]).max(axis=(0, 1))
+            return (min(float(reach[0]), PLANE_HALF_SIZE), min(float(reach[1]), PLANE_HALF_SIZE))
         if self.heights is None:
             return (PLANE_HALF_SIZE, PLANE_HALF_SIZE)
         rows, cols = self.heights.shape
         return ((cols - 1) * self.grid_spacing / 2.0, (rows - 1) * self.grid_spacing / 2.0)
 
     def height_at(self, x: np.ndarray | float, y: np.ndarray | float) -> np.ndarray:
-        """Ground altitude under world points (x, y), m: bilinear on a heightfield, exact on planes."""
+        """Ground altitude under world points (x, y), m: bilinear on a heightfield, exact on planes and boxes (the
+        top of the highest box whose footprint, edges included, holds the point, else the floor)."""
         x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+        if self.boxes is not None:
+            return self.highest_box_near(x, y, 0.0)
         if self.heights is None:
             return x * math.tan(self.slope) + 0.0 * y
         half_x, half_y = self.half_extent
@@ -67,6 +84,21 @@ class Terrain:
             + h[r0 + 1, c0] * (1 - fu) * fv
             + h[r0 + 1, c0 + 1] * fu * fv
         )
+
+    def highest_box_near(self, x: np.ndarray | float, y: np.ndarray | float, reach: float) -> np.ndarray:
+        """The top of the highest box whose footprint comes within ``reach`` m of each world point (x, y) along x
+        and y (a square about it), else the floor, 0; m, of the points' broadcast shape."""
+        if self.boxes is None:
+            raise ValueError(f"terrain {self.spec!r} has no boxes")
+        x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+        points = np.stack([x.ravel(), y.ravel()], axis=-1)[:, None, :]  # (p, 1, 2) against the boxes' (n, 2)
+        lower, upper, top = self.boxes[:, 0, :2] - reach, self.boxes[:, 1, :2] + reach, self.boxes[:, 1, 2]
+        highest = np.zeros(len(points))
+        for start in range(0, len(points), _CHUNK):
+            chunk = points[start : start + _CHUNK]
+            under = np.all((chunk >= lower) & (chunk <= upper), axis=-1)  # (chunk, n)
+            highest[start : start + _CHUNK] = np.max(np.where(under, top, 0.0), axis=-1, initial=0.0)
+        return highest.reshape(x.shape)
 
 
 class TerrainKind(ABC):

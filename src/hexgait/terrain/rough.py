@@ -5,9 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hexgait.terrain.base import Terrain, TerrainError, TerrainKind, number, seed
-
-EXTENT = 4.0  # m, side of the square rough patch
+from hexgait.terrain.base import PATCH_EXTENT, Terrain, TerrainError, TerrainKind, number, seed
 
 
 class Rough(TerrainKind):
@@ -22,6 +20,6 @@ class Rough(TerrainKind):
         if not 0.0 < max_height <= 1.0:
             raise TerrainError(f"terrain {spec!r}: maximum altitude {max_height} m must be in (0, 1]")
         rng = np.random.default_rng(seed(args[1], spec) if len(args) == 2 else 0)
-        points = round(EXTENT / grid_spacing) + 1
+        points = round(PATCH_EXTENT / grid_spacing) + 1
         heights = rng.uniform(0.0, max_height, size=(points, points))
         return Terrain(spec=spec, heights=heights, grid_spacing=grid_spacing)
