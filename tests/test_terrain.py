@@ -3,6 +3,8 @@ import math
 import mujoco
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from hexgait.physics.model import add_ground
 from hexgait.terrain import TerrainError, parse_terrain
@@ -85,3 +87,60 @@ def test_bad_terrains_are_refused(text, fragment):
     with pytest.raises(TerrainError, match=None) as error:
         parse_terrain(text)
     assert fragment in str(error.value)
+
+
+def _neighbour_step(heights):
+    """The largest altitude difference between neighbouring grid points."""
+    return max(np.abs(np.diff(heights, axis=0)).max(), np.abs(np.diff(heights, axis=1)).max())
+
+
+@given(amplitude=st.floats(0.01, 1.0), correlation=st.floats(0.2, 1.0), seed=st.integers(0, 2**32))
+@settings(max_examples=30, deadline=None)
+def test_rocks_span_zero_to_the_amplitude_and_are_smooth(amplitude, correlation, seed):
+    rocks = parse_terrain(f"rocks:{amplitude}:{correlation}:{seed}")
+    assert rocks.heights.shape == (81, 81) and rocks.half_extent == (2.0, 2.0)
+    assert rocks.heights.min() == 0.0 and rocks.heights.max() == pytest.approx(amplitude, rel=1e-12)
+    # Neighbours 50 mm apart differ by about amplitude × spacing / correlation (at most 1.3× that over 300 fields).
+    assert _neighbour_step(rocks.heights) < 2.0 * amplitude * 0.05 / correlation
+    assert _neighbour_step(parse_terrain(f"rough:{amplitude}:{seed}").heights) > 0.8 * amplitude  # unlike rough
+
+
+def test_the_rocks_correlation_falls_to_1_over_e_at_the_correlation_length():
+    lag = 4  # grid points: 0.2 m at 0.05 m
+    correlations = []
+    for seed in range(10):
+        field = parse_terrain(f"rocks:0.1:0.2:{seed}").heights
+        field = field - field.mean()
+        correlations.append(np.mean(field * np.roll(field, lag, axis=1)) / np.mean(field**2))
+    assert np.mean(correlations) == pytest.approx(math.exp(-1), abs=0.05)
+
+
+def test_rocks_are_seeded_and_follow_the_grid_spacing():
+    a, b, c = (parse_terrain(f"rocks:0.15:0.3:{s}") for s in (3, 3, 4))
+    np.testing.assert_array_equal(a.heights, b.heights)
+    assert not np.array_equal(a.heights, c.heights)
+    np.testing.assert_array_equal(parse_terrain("rocks:0.15:0.3").heights, parse_terrain("rocks:0.15:0.3:0").heights)
+    fine = parse_terrain("rocks:0.15:0.3", grid_spacing=0.025)
+    assert fine.heights.shape == (161, 161) and fine.half_extent == (2.0, 2.0)
+
+
+@pytest.mark.parametrize(
+    ("text", "fragment"),
+    [
+        ("rocks:0.1", "rocks takes rocks:AMPLITUDE_M:CORRELATION_M[:SEED]"),
+        ("rocks:0:0.3", "amplitude 0.0 m must be in (0, 1]"),
+        ("rocks:0.1:0.02", "correlation length 0.02 m must be in [0.05, 1] m, from the grid spacing"),
+        ("rocks:0.1:2", "correlation length 2.0 m must be in [0.05, 1] m"),
+        ("rocks:0.1:0.3:-1", "seed '-1' must be a whole number >= 0"),
+    ],
+)
+def test_bad_strings_of_the_new_kinds_are_refused_in_one_line(text, fragment):
+    with pytest.raises(TerrainError) as error:
+        parse_terrain(text)
+    message = str(error.value)
+    assert message.startswith(f"terrain {text!r}: ") and fragment in message and "\n" not in message
+
+
+def test_the_correlation_length_is_checked_against_the_grid_spacing_given():
+    with pytest.raises(TerrainError, match=r"correlation length 0.2 m must be in \[0.25, 1\] m"):
+        parse_terrain("rocks:0.1:0.2", grid_spacing=0.25)

@@ -7,10 +7,11 @@ import math
 from hexgait.terrain.base import DEFAULT_GRID_SPACING, Terrain, TerrainError, TerrainKind
 from hexgait.terrain.flat import Flat
 from hexgait.terrain.heightmap import Heightmap
+from hexgait.terrain.rocks import Rocks
 from hexgait.terrain.rough import Rough
 from hexgait.terrain.slope import Slope
 
-TERRAIN_KINDS: dict[str, TerrainKind] = {kind.name: kind for kind in (Flat(), Slope(), Rough(), Heightmap())}
+TERRAIN_KINDS: dict[str, TerrainKind] = {kind.name: kind for kind in (Flat(), Slope(), Rough(), Heightmap(), Rocks())}
 
 
 def terrain_syntax() -> str:
