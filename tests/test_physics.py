@@ -92,3 +92,53 @@ def test_unreachable_parameters_are_refused_before_simulating(robot):
 
     with pytest.raises(UnreachableError, match="out of reach"):
         _walk(robot, GaitParameters(body_height=0.4))
+
+
+NEW_TERRAINS = ["rocks:0.05:0.3", "blocks:0.05:0.2", "curb:0.1", "stairs:0.06:0.25"]
+
+
+@pytest.fixture(scope="module")
+def stands(robot):
+    """The robot standing still (no steps) for a cycle on each new terrain kind."""
+    still = GaitParameters(velocity=(0.0, 0.0), step_height=0.0)
+    return {text: _walk(robot, still, terrain=parse_terrain(text)) for text in NEW_TERRAINS}
+
+
+@pytest.mark.parametrize("text", NEW_TERRAINS)
+def test_the_robot_settles_standing_on_each_new_terrain(stands, robot, text):
+    walk = stands[text]
+    m, recording = walk.metrics, walk.recording
+    assert not m.fell
+    assert np.median(recording.foot_force.sum(axis=1)) == pytest.approx(robot.mass * 9.81, rel=0.05)
+    assert abs(recording.body_pos[-1, 2] - recording.body_pos[0, 2]) < 0.005  # neither sinks nor jumps
+
+
+def test_feet_on_blocks_stand_on_their_tops(stands, robot):
+    walk = stands["blocks:0.05:0.2"]
+    recording, terrain = walk.recording, walk.scene.terrain
+    tips, force = recording.foot_pos[-1], recording.foot_force[-1]
+    loaded = force > 0.03 * robot.mass * 9.81
+    ground = terrain.height_at(tips[:, 0], tips[:, 1])
+    assert loaded.sum() >= 3 and np.all(ground[loaded] > 0.0)
+    np.testing.assert_allclose(tips[loaded, 2], ground[loaded], atol=0.002)  # on the top, not down on the floor
+    # The feet's contact sensors see the blocks as ground: their normal force is the touch sensors'.
+    np.testing.assert_allclose(recording.foot_contact_force[-1, loaded, 0], force[loaded], rtol=0.05)
+    # The body (its frame is its underside) stays clear above the blocks under it, held up by the feet.
+    half = max(robot.body.length, robot.body.width) / 2
+    under = terrain.highest_box_near(recording.body_pos[:, 0], recording.body_pos[:, 1], half)
+    assert np.all(recording.body_pos[:, 2] - under > 0.02)
+
+
+def test_the_body_on_a_box_touches_the_ground(robot):
+    import mujoco
+
+    from hexgait.physics.model import build_scene
+
+    scene = build_scene(robot, parse_terrain("curb:0.1:0.4"))
+    data = mujoco.MjData(scene.model)
+    data.qpos[:3] = [0.8, 0.0, 0.099]  # the body's underside 1 mm into the curb's top
+    mujoco.mj_forward(scene.model, data)
+    assert scene.sensor(data.sensordata, "body_ground_contacts")[0] > 0
+    data.qpos[2] = 0.2
+    mujoco.mj_forward(scene.model, data)
+    assert scene.sensor(data.sensordata, "body_ground_contacts")[0] == 0

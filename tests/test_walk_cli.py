@@ -77,6 +77,28 @@ def test_model_export_loads_in_plain_mujoco(tmp_path):
     assert not any(w.number for w in data.warning)
 
 
+@pytest.mark.parametrize("terrain", ["rocks:0.05:0.3:2", "blocks:0.03:0.2:2", "curb:0.1", "stairs:0.06:0.25"])
+def test_walk_runs_a_cycle_on_each_new_terrain(terrain):
+    result = hexgait("walk", "--terrain", terrain, "--cycles", "1", "--json")
+    assert result.returncode == 0, result.stderr
+    metrics = json.loads(result.stdout)
+    assert not metrics["fell"] and metrics["physics_steps"] == 5600  # 1 s settling and a 6 s cycle at 1.25 ms
+
+
+def test_a_model_of_boxes_exports_and_stands_in_plain_mujoco(tmp_path):
+    path = tmp_path / "scene.xml"
+    result = hexgait("model", "--terrain", "blocks:0.03:0.2:1", "--export", str(path))
+    assert result.returncode == 0, result.stderr
+    model = mujoco.MjModel.from_xml_path(str(path))
+    boxes = [model.geom(k).name for k in range(model.ngeom) if model.geom(k).name.startswith("ground_box_")]
+    assert len(boxes) == 400
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("stand").id)
+    start = data.qpos[2]
+    mujoco.mj_step(model, data, nstep=500)  # a second of standing on the blocks
+    assert abs(data.qpos[2] - start) < 0.02 and not any(w.number for w in data.warning)
+
+
 def test_walk_renders_a_video_with_frames(tmp_path):
     path = tmp_path / "walk.mp4"
     result = hexgait("walk", *FAST, "--video", str(path))

@@ -16,6 +16,8 @@ from hexgait.errors import HexgaitError
 DEFAULT_GRID_SPACING = 0.05  # m between heightfield points
 PLANE_HALF_SIZE = 10.0  # m: a plane's extent; a robot beyond it has left the ground model
 PATCH_EXTENT = 4.0  # m, side of the square patch of a generated terrain (rough, rocks, blocks, curb, stairs)
+DEFAULT_EDGE_DISTANCE = 0.4  # m ahead of the start: beyond the front feet of the default stance, 0.26 m ahead
+MAX_EDGE_DISTANCE = PATCH_EXTENT / 2 - 0.5  # m: the patch keeps 0.5 m of ground beyond an edge
 _CHUNK = 1024  # points tested against all the boxes at once in height queries
 
 
@@ -126,6 +128,16 @@ def number(text: str, what: str, spec: str) -> float:
     if not math.isfinite(value):
         raise TerrainError(f"terrain {spec!r}: {what} must be finite")
     return value
+
+
+def edge_distance(args: list[str], index: int, spec: str) -> float:
+    """How far ahead of the start (along +x) an edge is, m: the argument at ``index`` if given, else the default."""
+    if len(args) <= index:
+        return DEFAULT_EDGE_DISTANCE
+    distance = number(args[index], "edge distance", spec)
+    if not 0.0 < distance <= MAX_EDGE_DISTANCE:
+        raise TerrainError(f"terrain {spec!r}: edge distance {distance} m must be in (0, {MAX_EDGE_DISTANCE:g}] m")
+    return distance
 
 
 def seed(text: str, spec: str) -> int:

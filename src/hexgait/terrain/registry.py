@@ -5,13 +5,18 @@ from __future__ import annotations
 import math
 
 from hexgait.terrain.base import DEFAULT_GRID_SPACING, Terrain, TerrainError, TerrainKind
+from hexgait.terrain.blocks import Blocks
+from hexgait.terrain.curb import Curb
 from hexgait.terrain.flat import Flat
 from hexgait.terrain.heightmap import Heightmap
 from hexgait.terrain.rocks import Rocks
 from hexgait.terrain.rough import Rough
 from hexgait.terrain.slope import Slope
+from hexgait.terrain.stairs import Stairs
 
-TERRAIN_KINDS: dict[str, TerrainKind] = {kind.name: kind for kind in (Flat(), Slope(), Rough(), Heightmap(), Rocks())}
+TERRAIN_KINDS: dict[str, TerrainKind] = {
+    kind.name: kind for kind in (Flat(), Slope(), Rough(), Heightmap(), Rocks(), Blocks(), Curb(), Stairs())
+}
 
 
 def terrain_syntax() -> str:
