@@ -108,6 +108,26 @@ def test_the_ground_mesh_is_the_terrain():
     assert mesh.faces.max() < len(mesh.vertices)
 
 
+@pytest.mark.parametrize("text", ["curb:0.1", "stairs:0.06:0.15", "blocks:0.05:0.2:1"])
+def test_the_ground_mesh_draws_boxes_with_vertical_sides(text):
+    terrain = parse_terrain(text)
+    mesh = ground_mesh(terrain, np.array([[0.0, 0.0, 0.1], [0.3, 0.1, 0.1]]))
+    assert mesh.faces.max() < len(mesh.vertices)
+    triangles = mesh.vertices[mesh.faces]  # (f, 3, 3)
+    normal = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
+    normal /= np.linalg.norm(normal, axis=-1, keepdims=True)
+    flat = np.isclose(np.abs(normal[:, 2]), 1.0, atol=1e-9)
+    assert np.all(flat | np.isclose(normal[:, 2], 0.0, atol=1e-9))  # tops and sides only: no ramp anywhere
+    # Every horizontal face is at the ground's altitude at its middle: a box's top, or the floor beside the boxes.
+    middle = triangles[flat].mean(axis=1)
+    tops = terrain.height_at(middle[:, 0], middle[:, 1])
+    on_floor = np.isclose(middle[:, 2], 0.0)
+    np.testing.assert_allclose(middle[~on_floor, 2], tops[~on_floor], atol=1e-12)
+    assert np.any(~on_floor) and np.any(np.isclose(normal[:, 2], 0.0, atol=1e-9))  # boxes, with sides, are shown
+    segments = mesh.lines[:, 1] - mesh.lines[:, 0]  # each grid line or box edge level or plumb
+    assert np.all(np.isclose(segments[:, 2], 0.0) | np.all(np.isclose(segments[:, :2], 0.0), axis=-1))
+
+
 def test_the_traces_cursor_is_a_vertical_line_at_the_time_shown(recording_file):
     frames = walk_frames(read_recording(recording_file))
     t, *joints, line = uplot_data(frames, "torque", 10)
