@@ -82,7 +82,7 @@ def test_walk_runs_a_cycle_on_each_new_terrain(terrain):
     result = hexgait("walk", "--terrain", terrain, "--cycles", "1", "--json")
     assert result.returncode == 0, result.stderr
     metrics = json.loads(result.stdout)
-    assert not metrics["fell"] and metrics["physics_steps"] == 5600  # 1 s settling and a 6 s cycle at 1.25 ms
+    assert not metrics["fell"] and metrics["sim_time_s"] == pytest.approx(7.0)  # 1 s settling and a 6 s cycle
 
 
 def test_a_model_of_boxes_exports_and_stands_in_plain_mujoco(tmp_path):
