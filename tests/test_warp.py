@@ -62,9 +62,11 @@ def test_metrics_match_c_mujoco(pairs, robot):
         assert metrics == pytest.approx(reference.metrics.as_dict(), **METRIC_TOLERANCE)
 
 
-def test_a_heightfield_and_an_unknown_device_are_refused(robot):
+def test_a_heightfield_a_terrain_of_boxes_and_an_unknown_device_are_refused(robot):
     with pytest.raises(HexgaitError, match="heightfield"):
         simulate_worlds(robot, [walk_settings({"terrain": "rough:0.01"})], device="cpu")
+    with pytest.raises(HexgaitError, match="boxes"):
+        simulate_worlds(robot, [walk_settings({"terrain": "curb:0.05"})], device="cpu")
     with pytest.raises(HexgaitError, match=r"available: .*cpu"):
         simulate_worlds(robot, [walk_settings(FAST)], device="tpu:7")
 

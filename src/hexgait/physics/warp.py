@@ -93,11 +93,18 @@ def computed_by() -> str:
 
 
 def check_walk(settings: WalkSettings) -> None:
-    """Refuse a walk MuJoCo Warp cannot simulate faithfully: one on a heightfield."""
-    if settings.terrain.heights is not None:
+    """Refuse a walk MuJoCo Warp cannot simulate faithfully (a heightfield) or that its parity test has not shown
+    it to (a terrain of boxes)."""
+    terrain = settings.terrain
+    if terrain.heights is not None:
         raise HexgaitError(
-            f"terrain {settings.terrain.spec!r} is a heightfield: MuJoCo Warp finds fewer than half of the contacts "
+            f"terrain {terrain.spec!r} is a heightfield: MuJoCo Warp finds fewer than half of the contacts "
             "C MuJoCo finds between the feet and a heightfield (docs/warp.md); run it on the local or ray backend"
+        )
+    if terrain.boxes is not None:
+        raise HexgaitError(
+            f"terrain {terrain.spec!r} is made of boxes, which MuJoCo Warp's parity test does not cover "
+            "(docs/warp.md); run it on the local or ray backend"
         )
 
 
