@@ -1,7 +1,7 @@
 import pytest
 
 import hexgait
-import hexgait.physics  # noqa: F401 - before any test imports mujoco itself: hexgait picks MuJoCo's GL backend
+import hexgait.physics  # before any test imports mujoco itself: hexgait picks MuJoCo's GL backend
 from hexgait.kinematics import LegGeometry
 
 
