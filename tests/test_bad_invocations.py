@@ -6,7 +6,8 @@ needs. A refused invocation must:
 
 - exit with the status the rule demands: 2 for a user's mistake (1 only for a fault of the machine);
 - print exactly one line on standard error, starting ``error:``, that contains every fragment of ``mentions`` (the
-  bad value or the option it came from) and none of ``forbids`` (today's misleading wording);
+  bad value or the option it came from) and none of ``forbids`` (today's misleading wording), compared by words
+  (``--duty-factor``, ``duty_factor`` and ``Duty factor`` all say "duty factor");
 - print no ``Traceback``, on either stream;
 - finish within its time limit, using less than :data:`MEMORY_LIMIT` with all its children: bad input is refused
   before any simulation;
@@ -24,6 +25,7 @@ import contextlib
 import ctypes.util
 import json
 import os
+import re
 import shlex
 import signal
 import sqlite3
@@ -211,8 +213,9 @@ def output_cases(
     ]
 
 
-def store_cases(prefix: str, run: str) -> list[pytest.param]:
-    """A results store that is not ours to write: not SQLite, truncated, someone else's table, read-only."""
+def store_cases(prefix: str, run: str, reads: bool = False) -> list[pytest.param]:
+    """A results store that is not ours to write: not SQLite, truncated, someone else's table, read-only (which a
+    command that only ``reads`` the store reads)."""
     return [
         case(
             f"{prefix}-not-sqlite",
@@ -238,7 +241,9 @@ def store_cases(prefix: str, run: str) -> list[pytest.param]:
             f"{run} store.sqlite",
             results_store("store.sqlite"),
             chmod("store.sqlite", 0o444),
-            mentions="store.sqlite",
+            mentions=() if reads else "store.sqlite",
+            status=0 if reads else 2,
+            clean=not reads,
             skip=ROOT_SKIP if ROOT else None,
         ),
         case(
@@ -304,7 +309,7 @@ CASES = [
     # --- stores that are not ours to write ------------------------------------------------------------------------
     *store_cases("sweep-db", f"{SWEEP} --db"),
     *store_cases("optimize-db", f"{OPTIMIZE} --db"),
-    *store_cases("export-db", "results export --output o.csv --db"),
+    *store_cases("export-db", "results export --output o.csv --db", reads=True),
     case(
         "export-db-empty-file",
         "results export --db empty.sqlite --output o.csv",
@@ -456,18 +461,18 @@ CASES = [
     case("robot-file-utf16", ROBOT, text("bad.toml", ROBOT_TEXT, "utf-16"), mentions="bad.toml"),
     case("robot-file-empty", ROBOT, text("bad.toml", ""), mentions="bad.toml"),
     case("robot-file-not-toml", ROBOT, text("bad.toml", "name = [\n"), mentions="bad.toml"),
-    case("robot-is-a-directory", "robot --robot rdir", directory("rdir"), mentions=("rdir", "directory")),
-    case("sweep-robot-is-a-directory", f"{SWEEP} --robot rdir", directory("rdir"), mentions=("rdir", "directory")),
-    case("walk-robot-is-a-directory", "walk --robot rdir", directory("rdir"), mentions=("rdir", "directory")),
+    case("robot-is-a-directory", "robot --robot rdir", directory("rdir"), mentions=("rdir", "robot.toml")),
+    case("sweep-robot-is-a-directory", f"{SWEEP} --robot rdir", directory("rdir"), mentions=("rdir", "robot.toml")),
+    case("walk-robot-is-a-directory", "walk --robot rdir", directory("rdir"), mentions=("rdir", "robot.toml")),
     case(
-        "optimize-robot-is-a-directory", f"{OPTIMIZE} --robot rdir", directory("rdir"), mentions=("rdir", "directory")
+        "optimize-robot-is-a-directory", f"{OPTIMIZE} --robot rdir", directory("rdir"), mentions=("rdir", "robot.toml")
     ),
     case("fk-robot-missing", "fk 0,0,0,0 --robot missing.toml", mentions="missing.toml"),
     # --- refused study and reproduce leave nothing behind ----------------------------------------------------------
     case("study-workers-zero", f"{STUDY} --workers 0", mentions="workers"),
     case("study-robot-missing", f"{STUDY} --robot missing.toml", mentions="missing.toml"),
     case("study-robot-bad-number", f"{STUDY} --robot bad.toml", robot("kp = 0.2", "kp = -1"), mentions="kp"),
-    case("study-robot-is-a-directory", f"{STUDY} --robot rdir", directory("rdir"), mentions=("rdir", "directory")),
+    case("study-robot-is-a-directory", f"{STUDY} --robot rdir", directory("rdir"), mentions=("rdir", "robot.toml")),
     case("study-warmup-negative", f"{STUDY} --warmup-cycles -1", mentions="warm"),
     case("study-unknown", "study gallop --out o", mentions="gallop"),
     case(
@@ -601,18 +606,20 @@ CASES = [
     case("gait-duty-factor-one", "gait --duty-factor 1", mentions="duty factor"),
     case("gait-duty-factor-above-one", "gait --duty-factor 1.5", mentions="duty factor"),
     case("gait-duty-factor-nan", "gait --duty-factor nan", mentions="duty factor"),
-    case("gait-phase-offsets-without-value", "gait --duty-factor 0.5 --phase-offsets LF=0,LM", mentions="LM"),
-    case("gait-phase-offsets-not-a-number", "gait --duty-factor 0.5 --phase-offsets LF=x", mentions="x"),
-    case("gait-phase-offsets-unknown-leg", "gait --duty-factor 0.5 --phase-offsets XX=0.5", mentions="XX"),
-    case("gait-phase-offsets-missing-legs", "gait --duty-factor 0.5 --phase-offsets LF=0", mentions="missing"),
+    case("gait-liftoff-phase-without-value", "gait --duty-factor 0.5 --liftoff-phase LF=0,LM", mentions="LM"),
+    case("gait-liftoff-phase-not-a-number", "gait --duty-factor 0.5 --liftoff-phase LF=x", mentions="x"),
+    case("gait-liftoff-phase-unknown-leg", "gait --duty-factor 0.5 --liftoff-phase XX=0.5", mentions="XX"),
+    case("gait-liftoff-phase-missing-legs", "gait --duty-factor 0.5 --liftoff-phase LF=0", mentions="missing"),
+    case("gait-liftoff-phase-without-duty-factor", "gait --liftoff-phase LF=0", mentions="duty factor"),
+    case("gait-phase-offsets-renamed", "gait --duty-factor 0.5 --phase-offsets LF=0", mentions="--liftoff-phase"),
     case(
-        "gait-phase-offsets-out-of-range",
-        "gait --duty-factor 0.5 --phase-offsets LF=1.5,LM=0,LR=0.5,RF=0,RM=0.5,RR=0",
+        "gait-liftoff-phase-out-of-range",
+        "gait --duty-factor 0.5 --liftoff-phase LF=1.5,LM=0,LR=0.5,RF=0,RM=0.5,RR=0",
         mentions="1.5",
     ),
     case(
-        "gait-phase-offsets-repeated-leg",
-        "gait --duty-factor 0.5 --phase-offsets LF=0,LF=0.5,LM=0,LR=0.5,RF=0,RM=0.5,RR=0",
+        "gait-liftoff-phase-repeated-leg",
+        "gait --duty-factor 0.5 --liftoff-phase LF=0,LF=0.5,LM=0,LR=0.5,RF=0,RM=0.5,RR=0",
         mentions="LF",
     ),
     case("gait-cycle-time-zero", "gait --cycle-time 0", mentions="cycle time"),
@@ -829,6 +836,12 @@ def tail(text: str, lines: int = 2) -> str:
     return " / ".join(text.strip().splitlines()[-lines:])[-400:]
 
 
+def _words(text: str) -> str:
+    """Text compared by its words: the dashes of an option and the underscores of a parameter are spaces, case is
+    ignored ("--duty-factor" and "duty_factor" say "duty factor"); a minus sign before a digit stays."""
+    return re.sub(r"[-_]+(?=[a-z])", " ", text.lower())
+
+
 def problems_of(expected: Case, outcome: Outcome, before: dict, after: dict) -> list[str]:
     """Everything the outcome does against the case's rule, first the worst."""
     problems = []
@@ -847,8 +860,8 @@ def problems_of(expected: Case, outcome: Outcome, before: dict, after: dict) -> 
         if len(lines) != 1 or not lines[0].startswith("error:"):
             problems.append(f"stderr is not one 'error:' line but {len(lines)} lines: {tail(outcome.stderr)}")
         else:
-            missing = [m for m in expected.mentions if m not in lines[0]]
-            present = [f for f in expected.forbids if f in lines[0]]
+            missing = [m for m in expected.mentions if _words(m) not in _words(lines[0])]
+            present = [f for f in expected.forbids if _words(f) in _words(lines[0])]
             if missing:
                 problems.append(f"message does not name {missing}: {lines[0]}")
             if present:
@@ -967,7 +980,10 @@ def test_output_without_extension_is_refused_or_named(argv: str, tmp_path: Path)
 
 
 def test_sigkill_of_a_sweep_leaves_no_worker_running(tmp_path: Path) -> None:
-    argv = ["sweep", "--param", "body_height=0.05:0.085:8", "--workers", "2", "--db", "s.sqlite"]
+    # each point its own model: not batched on threads in the sweep's process, but run by the pool's processes, each
+    # long enough to be running when the main process is killed
+    argv = ["sweep", "--param", "friction=0.5:1.0:10", "--servo", "mx106", "--duration", "60", "--workers", "2"]
+    argv += ["--db", "s.sqlite"]
     seen: dict[int, str] = {}  # pid → start time, so that a reused pid is not taken for a survivor
 
     def kill_main_once_workers_run(process: subprocess.Popen) -> None:

@@ -1,13 +1,17 @@
 """End-to-end tests of the command line: real processes for the contract, in-process calls for the rest."""
 
+import argparse
 import json
 import subprocess
 import sys
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from hexgait.cli import main
+from hexgait.cli import build_parser, main
+from hexgait.cli.arguments import protect_negative_numbers
 from hexgait.description import LEG_NAMES, default_robot_path
 
 
@@ -129,3 +133,57 @@ def test_bad_robot_file_names_the_key(tmp_path):
     path = tmp_path / "bad.toml"
     path.write_text(default_robot_path().read_text().replace("[body]", "[body]\nshape = 'round'"))
     assert_user_error(hexgait("gait", "--robot", str(path)), "body: unknown key 'shape'", "known keys: mass")
+
+
+# --- negative numbers are values, options stay options ---------------------------------------------------------------
+
+_MAGNITUDES = st.one_of(
+    st.integers(0, 10**9).map(str),
+    st.floats(1e-300, 1e300).flatmap(lambda x: st.sampled_from([repr(x), f"{x:e}", f"{x:E}", f"{x:g}", f"{x:.4f}"])),
+    st.sampled_from(["inf", "Infinity", "nan", "NaN", ".5", "5.", "1e-2", "1E+3"]),
+)
+_SIGNED = st.tuples(st.sampled_from(["", "-", "+"]), _MAGNITUDES).map("".join)
+_NEGATIVE_TOKENS = st.one_of(
+    _MAGNITUDES.map(lambda m: f"-{m}"),  # -1, -1e-2, -inf, -nan
+    st.tuples(_MAGNITUDES, st.lists(_SIGNED, min_size=1, max_size=3)).map(lambda t: ",".join([f"-{t[0]}", *t[1]])),
+    st.tuples(_MAGNITUDES, _SIGNED).map(lambda t: f"-{t[0]}:{t[1]}"),  # a range, e.g. --ids -1:5
+    st.tuples(_MAGNITUDES, _SIGNED, st.integers(1, 9)).map(lambda t: f"-{t[0]}:{t[1]}:{t[2]}"),
+)
+
+
+def _option_strings(parser: argparse.ArgumentParser) -> set[str]:
+    """Every option of the command line, its commands' and their actions' included."""
+    found = set()
+    for action in parser._actions:
+        found |= set(action.option_strings)
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                found |= _option_strings(sub)
+    return found
+
+
+@given(_NEGATIVE_TOKENS)
+@settings(max_examples=300, deadline=None)
+def test_a_negative_number_list_or_range_is_a_value_not_an_option(token):
+    args = build_parser().parse_args(["gait", "--speed", token, "--json"])
+    assert args.speed == token and args.json
+    args = build_parser().parse_args(["hw", "scan", "--port", "p", "--ids", token])
+    assert args.ids == token
+    assert build_parser().parse_args(["ik", token, "--leg", "RM"]).points == [token]
+
+
+def test_every_real_option_is_still_an_option():
+    options = _option_strings(build_parser())
+    assert {"--speed", "--ids", "--json", "--help", "-h", "--phase-offsets"} <= options
+    assert protect_negative_numbers(sorted(options)) == sorted(options)
+    for option in sorted(options):
+        assert protect_negative_numbers([f"{option}=-1"]) == [f"{option}=-1"]
+
+
+def test_a_valid_negative_speed_in_exponent_form_walks_the_gait(capsys):
+    assert main(["gait", "--speed", "-1e-2", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["samples"]
+
+
+def test_an_old_option_name_says_its_new_one():
+    assert_user_error(hexgait("gait", "--phase-offsets", "LF=0"), "--phase-offsets is now called --liftoff-phase")

@@ -31,7 +31,24 @@ def test_unknown_key_is_refused_naming_the_known_keys(tmp_path):
 
 def test_bad_value_names_the_key_the_value_and_the_bound(tmp_path):
     text = default_robot_path().read_text().replace("femur = 0.12 ", "femur = -0.12 ")
-    with pytest.raises(RobotDescriptionError, match=r"leg\.femur = -0\.12: Input should be greater than 0"):
+    with pytest.raises(
+        RobotDescriptionError, match=r"leg\.femur = -0\.12: Input should be greater than or equal to 0\.001"
+    ):
+        hexgait.load_robot(_write(tmp_path, text))
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "key"),
+    [
+        ("femur = 0.12 ", "femur = 1e-300 ", r"leg\.femur = 1e-300"),  # a length below 1 mm
+        ("mass = 1.5", "mass = 1e-300", r"body\.mass = 1e-300"),  # a mass below 0.1 g
+        ("coxa = 0.04", "coxa = 1e-300", r"leg\.link_mass\.coxa = 1e-300"),
+        ("length = 0.18", "length = 11.0", r"body\.length = 11\.0"),  # above 10 m
+    ],
+)
+def test_lengths_and_masses_below_or_above_anything_built_are_refused(tmp_path, old, new, key):
+    text = default_robot_path().read_text().replace(old, new, 1)
+    with pytest.raises(RobotDescriptionError, match=key):
         hexgait.load_robot(_write(tmp_path, text))
 
 

@@ -49,6 +49,11 @@ def test_grid_is_the_cartesian_product_with_the_fixed_values():
         grid_points({"servo": ["mx106"]}, {"servo": "mx106"})
 
 
+def test_a_point_too_long_to_run_is_refused_when_the_points_are_made():
+    with pytest.raises(HexgaitError, match=r"^point \(cycles = 1000000000\): a walk of 1 s settle time, .* would need"):
+        make_points(grid_points({"cycles": [1, 10**9]}))
+
+
 def test_study_file(tmp_path):
     path = tmp_path / "study.toml"
     path.write_text('[fixed]\nservo = "mx106"\n[grid]\nbody_height = "0.05:0.1:3"\nseed = [1, 2]\n')
@@ -156,8 +161,11 @@ def test_sweep_command_line(tmp_path):
     result = _cli("sweep", "--db", db, "--servo", "mx106", "--duration", "0.5", "--param", "gait=wave,tripod")
     assert result.returncode == 0, result.stderr
     assert "2 points: 0 already in" in result.stdout
+    stored = Path(db).read_bytes()
     export = _cli("results", "export", "--db", db, "--output", str(tmp_path / "r.csv"))
     assert export.returncode == 0 and "2 rows written" in export.stdout
+    assert Path(db).read_bytes() == stored  # only read, and no -wal or -shm file left beside it
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r.csv", "r.sqlite"]
     bad = _cli("sweep", "--db", db, "--param", "gait=gallop")
     assert bad.returncode == 2 and bad.stderr.startswith("error: parameter gait = 'gallop'")
 
@@ -177,6 +185,10 @@ def test_optimize_searches_stores_and_continues(tmp_path):
     assert len(load_results(db)) >= 4  # the walks tried are rows of the same file
     with pytest.raises(HexgaitError, match="body_height is searched; it cannot also be fixed"):
         optimize(db, 1, {"body_height": 0.1})
+    with pytest.raises(HexgaitError, match=r"seed 4294967296: must be a whole number in \[0, 4294967295\]"):
+        optimize(db, 1, conditions, seed=2**32)
+    with pytest.raises(HexgaitError, match=r"the longest trial, a walk of .* 1,000,000 warm-up cycles"):
+        optimize(db, 1, {**conditions, "warmup_cycles": 10**6})
 
 
 def _children(pid):

@@ -6,6 +6,7 @@ so that the command line starts at once (and a Ctrl-C while it starts is a clean
 
 from __future__ import annotations
 
+import logging
 from importlib import import_module
 from importlib.metadata import PackageNotFoundError, version
 from typing import TYPE_CHECKING, Any
@@ -14,6 +15,8 @@ try:
     __version__ = version("hexgait")
 except PackageNotFoundError:  # running from a source tree that was never installed
     __version__ = "0+unknown"
+
+logging.getLogger(__name__).addHandler(logging.NullHandler())  # a library's log is the application's to show
 
 if TYPE_CHECKING:
     from hexgait.description import LEG_NAMES, RobotDescription, default_robot_path, load_robot

@@ -62,12 +62,15 @@ class _Section(BaseModel):
 _FINITE: dict[str, Any] = {"strict": True, "allow_inf_nan": False}  # a TOML integer or float: no bool, no inf/nan
 
 Whole = Annotated[int, Field(strict=True)]
-LengthM = Annotated[float, Field(gt=0.0, le=10.0, **_FINITE)]
-MassKg = Annotated[float, Field(gt=0.0, le=1000.0, **_FINITE)]
+# Lengths from 1 mm to 10 m and masses from 0.1 g to 1000 kg: below them no part of a walking robot is made (a link
+# of 1e-300 m or a bracket of 1e-300 kg is a typo, and gives MuJoCo inertias it cannot integrate), above them none
+# is carried on servo-driven legs.
+LengthM = Annotated[float, Field(ge=1e-3, le=10.0, **_FINITE)]
+MassKg = Annotated[float, Field(ge=1e-4, le=1000.0, **_FINITE)]
 Coordinate = Annotated[float, Field(ge=-10.0, le=10.0, **_FINITE)]
 AngleDeg = Annotated[float, Field(ge=-360.0, le=360.0, **_FINITE)]
 YawDeg = Annotated[float, Field(ge=-180.0, le=180.0, **_FINITE)]
-ServoSize = Annotated[float, Field(gt=0.0, le=1.0, **_FINITE)]
+ServoSize = Annotated[float, Field(ge=1e-3, le=1.0, **_FINITE)]  # m: 1 mm to 1 m, as lengths
 GearRatio = Annotated[float, Field(ge=1.0, le=1e4, **_FINITE)]
 Volts = Annotated[float, Field(gt=0.0, le=1000.0, **_FINITE)]
 TorqueNm = Annotated[float, Field(gt=0.0, le=1000.0, **_FINITE)]

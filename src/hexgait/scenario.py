@@ -115,6 +115,8 @@ def _liftoff_phases(text: str) -> dict[str, float]:
         leg, sep, value = item.partition("=")
         if not sep:
             raise HexgaitError(f"lift-off phase {item!r}: need LEG=PHASE, with LEG one of {', '.join(LEG_NAMES)}")
+        if leg.strip() in phases:
+            raise HexgaitError(f"lift-off phase of {leg.strip()} is given twice; give each leg once")
         try:
             phases[leg.strip()] = float(value)
         except ValueError:

@@ -5,12 +5,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from hexgait import budget
 from hexgait.errors import HexgaitError
 from hexgait.gait import GaitParameters
 from hexgait.servos.registry import servo_law_class
 from hexgait.terrain import Terrain, parse_terrain
 
 DEFAULT_SETTLE_TIME = 1.0  # s of standing before the gait starts
+BYTES_PER_STEP = 4096  # recorded sensors, qpos and targets of one physics step, and their copies (an estimate)
+SECONDS_PER_STEP = 50e-6  # wall time of one physics step on one core (measured: 46–49 µs)
 
 
 @dataclass(frozen=True)
@@ -73,12 +76,40 @@ class WalkSettings:
         return whole_ticks(self.settle_time * rate, f"settle time {self.settle_time:g} s × rate {rate:g} Hz")
 
     @property
+    def physics_steps(self) -> int:
+        """Physics steps of the whole walk: settling, warm-up and the measured window."""
+        return (self.settle_ticks + self.warmup_ticks + self.walk_ticks) * self.steps_per_tick
+
+    def describe_length(self) -> str:
+        """What makes the walk as long as it is, for a refusal: "1 s settle time, 0 warm-up cycles and 2 measured
+        cycles (260 control ticks, 13,000 physics steps)"."""
+        measured = _count(self.cycles, "measured cycle") if self.duration is None else f"{self.duration:g} s duration"
+        ticks = self.settle_ticks + self.warmup_ticks + self.walk_ticks
+        return (
+            f"{self.settle_time:g} s settle time, {_count(self.warmup_cycles, 'warm-up cycle')} and {measured} "
+            f"({ticks:,} control ticks, {self.physics_steps:,} physics steps)"
+        )
+
+    @property
     def steps_per_tick(self) -> int:
         """Physics steps in one control tick."""
         return whole_ticks(
             1.0 / (self.gait.rate * self.physics_timestep),
             f"control period 1/{self.gait.rate:g} Hz over timestep {self.physics_timestep:g} s",
         )
+
+
+def _count(n: int, what: str) -> str:
+    return f"{n:,} {what}" + "s" * (n != 1)
+
+
+def check_walk_budget(settings: WalkSettings, what: str = "a walk") -> None:
+    """Refuse, before it starts, a walk that would need more memory than is free or an absurd time
+    (:func:`hexgait.budget.check`); the message is ``what`` followed by the walk's length."""
+    steps = settings.physics_steps
+    budget.check(
+        f"{what} of {settings.describe_length()}", memory=steps * BYTES_PER_STEP, seconds=steps * SECONDS_PER_STEP
+    )
 
 
 def whole_ticks(value: float, what: str) -> int:

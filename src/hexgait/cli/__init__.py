@@ -9,7 +9,7 @@ from typing import Any
 
 from hexgait import __version__
 from hexgait.cli import compare, gait, hardware, kinematics, robot, studies, view, walk
-from hexgait.cli.arguments import Parser, protect_number_lists
+from hexgait.cli.arguments import Parser
 from hexgait.errors import FaultError, HexgaitError
 from hexgait.fingerprint import source_fingerprint
 
@@ -38,7 +38,7 @@ def build_parser() -> Parser:
 
 def main(argv: list[str] | None = None) -> int:
     """Run one command; user errors print `error: …` on stderr and return 2."""
-    args = build_parser().parse_args(protect_number_lists(sys.argv[1:] if argv is None else argv))
+    args = build_parser().parse_args(sys.argv[1:] if argv is None else argv)
     try:
         args.handler(args)
     except HexgaitError as exc:

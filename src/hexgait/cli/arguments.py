@@ -6,28 +6,50 @@ import argparse
 import math
 import re
 import sys
-from typing import NoReturn
+from collections.abc import Sequence
+from typing import Any, NoReturn
 
 from hexgait.errors import HexgaitError
 
-# A comma-separated list of numbers such as "-0.1,0.2,-0.05". argparse takes a token starting with "-" for an
-# option unless it is a single plain number, so such lists are marked as values before parsing (see
-# `protect_number_lists`).
-_NUMBER = r"(?:[0-9.]*[0-9](?:[eE][-+]?[0-9]+)?|inf(?:inity)?|nan)"  # inf and nan too: refused later, by name
-_NUMBER_LIST = re.compile(rf"^-{_NUMBER}(?:,[-+]?{_NUMBER})+$", re.IGNORECASE)
+# A token that starts with "-" and reads as a number or a list or range of numbers ("-1e-2", "-inf", "-0.1,0.2,-0.05",
+# "-1:5"). argparse takes any token starting with "-" for an option unless it is a plain "-1" or "-1.5"; no option of
+# hexgait starts with "-" and a digit, a point, "inf" or "nan", so such tokens are values: `protect_negative_numbers`
+# marks them before parsing (argparse reads a token that starts with a space as a value) and `Parser` unmarks them.
+_NUMBER = r"(?:(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:e[-+]?[0-9]+)?|inf(?:inity)?|nan)"  # inf and nan: refused later, by name
+_NEGATIVE = re.compile(rf"^-{_NUMBER}(?:[,:][-+]?(?:{_NUMBER})?)*$", re.IGNORECASE)
 
 
 class Parser(argparse.ArgumentParser):
-    """An ArgumentParser whose errors are one line, `error: …`, with exit status 2."""
+    """An ArgumentParser whose errors are one line, `error: …`, with exit status 2, and which reads a token that looks
+    like a negative number (or a list or range of them) as a value, never as an option."""
+
+    def parse_known_args(  # type: ignore[override]
+        self, args: Sequence[str] | None = None, namespace: argparse.Namespace | None = None
+    ) -> tuple[argparse.Namespace, list[str]]:
+        parsed, extras = super().parse_known_args(
+            protect_negative_numbers(sys.argv[1:] if args is None else args), namespace
+        )
+        for name, value in vars(parsed).items():
+            setattr(parsed, name, _unprotected(value))
+        return parsed, [_unprotected(extra) for extra in extras]
 
     def error(self, message: str) -> NoReturn:
         sys.stderr.write(f"error: {message} (see '{self.prog} --help')\n")
         raise SystemExit(2)
 
 
-def protect_number_lists(argv: list[str]) -> list[str]:
-    """Prefix negative number lists with a space so argparse reads them as values, not options."""
-    return [f" {arg}" if _NUMBER_LIST.match(arg) else arg for arg in argv]
+def protect_negative_numbers(argv: Sequence[str]) -> list[str]:
+    """Mark the tokens that look like negative numbers, lists or ranges of them as values (a leading space)."""
+    return [f" {arg}" if _NEGATIVE.match(arg) else arg for arg in argv]
+
+
+def _unprotected(value: Any) -> Any:
+    """A value with the mark of :func:`protect_negative_numbers` taken off (in a list, of each item)."""
+    if isinstance(value, list):
+        return [_unprotected(item) for item in value]
+    if isinstance(value, str) and value.startswith(" ") and _NEGATIVE.match(value[1:]):
+        return value[1:]
+    return value
 
 
 def numbers(text: str, count: int | tuple[int, ...], what: str) -> tuple[float, ...]:

@@ -86,7 +86,7 @@ def _whole(text: str, what: str, low: int = 0) -> int:
 def _bus(args: argparse.Namespace) -> Any:
     from hexgait.hardware.bus import ServoBus
 
-    return ServoBus(args.port, args.protocol, _whole(args.baud, "baud rate", 1), _whole(args.retries, "retries", 1))
+    return ServoBus(args.port, args.protocol, _whole(args.baud, "baud rate"), _whole(args.retries, "retries", 1))
 
 
 def run_hw_walk(args: argparse.Namespace) -> None:
@@ -113,18 +113,19 @@ def run_hw_walk(args: argparse.Namespace) -> None:
 
 def _walk(args: argparse.Namespace, stop: Any) -> Any:
     """The walk the options describe; a fault leaves with its log recorded (``--record``), where it is wanted most."""
-    from hexgait.hardware.walker import WalkFault, run_hardware_walk
+    from hexgait.hardware.walker import WalkFault, check_walk, run_hardware_walk
 
     robot = load_robot(args.robot)
     gait = gait_parameters(gait_options(args))
     walk_cycles, read_every = cycles(args), _whole(args.read_every, "read every", 1)
     homing_speed = number(args.homing_speed, "homing speed")
     late_budget = None if args.late_budget is None else number(args.late_budget, "late budget") / 1000.0
+    plan = check_walk(robot, gait, walk_cycles, read_every, args.on_exit, homing_speed, late_budget)  # before the port
     bus = _bus(args)
     say = None if args.json else (lambda line: print(line, flush=True))
     try:
         return run_hardware_walk(
-            robot, gait, bus, walk_cycles, read_every, args.on_exit, homing_speed, say, stop, late_budget
+            robot, gait, bus, walk_cycles, read_every, args.on_exit, homing_speed, say, stop, late_budget, plan=plan
         )
     except WalkFault as fault:
         raise FaultError(f"{fault}{_record(args, fault.log)}") from None
@@ -191,11 +192,11 @@ def _overload(item: str) -> tuple[int, float]:
 def run_hw_scan(args: argparse.Namespace) -> None:
     from hexgait.hardware.walker import describe_exception
 
-    first, sep, last = args.ids.partition(":")
-    if not sep:
-        raise HexgaitError(f"--ids {args.ids!r}: need FIRST:LAST, e.g. 0:30")
-    low, high = _whole(first, "first ID"), _whole(last, "last ID")
-    if not low <= high <= _MAX_ID:
+    try:
+        low, high = (int(part) for part in args.ids.split(":"))
+    except ValueError:  # not two parts, or not whole numbers
+        raise HexgaitError(f"--ids {args.ids!r}: need FIRST:LAST, two whole numbers, e.g. 0:30") from None
+    if not 0 <= low <= high <= _MAX_ID:
         raise HexgaitError(f"--ids {args.ids!r}: need 0 <= FIRST <= LAST <= {_MAX_ID} (Dynamixel IDs)")
     ids = list(range(low, high + 1))
     bus = _bus(args)

@@ -8,7 +8,7 @@ import argparse
 from collections.abc import Iterable
 from typing import Any
 
-from hexgait.parameters import GROUPS, Parameter, in_group
+from hexgait.parameters import GROUPS, RENAMED, Parameter, in_group
 from hexgait.terrain import terrain_syntax
 
 
@@ -47,6 +47,28 @@ def add_parameter_options(
             choices=p.choices() if p.choices is not None else None,
             help=_help(p, p.default if overridden is None else overridden),
         )
+        for old in (old for old, new in RENAMED.items() if new == p.name):
+            section.add_argument(
+                "--" + old.replace("_", "-"),
+                action=_Renamed,
+                nargs="?",
+                const=p.option,
+                default=argparse.SUPPRESS,
+                help=argparse.SUPPRESS,
+            )
+
+
+class _Renamed(argparse.Action):
+    """The old spelling of an option (:data:`~hexgait.parameters.RENAMED`): refused with the new one (``const``)."""
+
+    def __call__(
+        self,
+        parser: argparse.ArgumentParser,
+        namespace: argparse.Namespace,
+        values: Any,
+        option_string: str | None = None,
+    ) -> None:
+        parser.error(f"{option_string} is now called {self.const}")
 
 
 def _metavar(p: Parameter) -> str:

@@ -153,20 +153,20 @@ def _print_summary(summary: SweepSummary, db: str) -> None:
 
 
 def run_export(args: argparse.Namespace) -> None:
-    if not Path(args.db).is_file():
-        raise HexgaitError(f"results file {args.db!r} does not exist")
-    output = output_file(args.output, "--output", (f".{args.format}",))
-    with ResultsStore(Path(args.db)) as store:
+    with ResultsStore(Path(args.db), read_only=True) as store:
+        output = output_file(args.output, "--output", (f".{args.format}",))
         count = store.export(output, args.format)
     print(f"{count} rows written to {args.output}")
 
 
 def run_study_command(args: argparse.Namespace) -> None:
     study = study_named(args.name)
-    out = Path(args.out or f"out/{study.name}")
+    out = output_folder(args.out or f"out/{study.name}", "--out")
     overrides = measurement_options(args)
+    execution = _execution(args, progress=not args.json)
+    check_study(study, args.quick, overrides, args.robot)  # a refused study leaves no file behind
     with ResultsStore(out / "results.sqlite") as store:
-        run = run_study(study, store, out, args.quick, _execution(args, progress=not args.json), args.robot, overrides)
+        run = run_study(study, store, out, args.quick, execution, args.robot, overrides)
     if args.json:
         emit_json({"study": run.name, "findings": run.findings, "figure": str(run.figure), "table": str(run.table)})
         return
@@ -178,13 +178,12 @@ def run_study_command(args: argparse.Namespace) -> None:
 
 
 def run_optimize(args: argparse.Namespace) -> None:
-    from hexgait.studies.optimize import OBJECTIVE, optimize
+    from hexgait.studies.optimize import OBJECTIVE, check_search_store, optimize
 
     conditions = {**parameter_options(args, "gait"), **physics_options(args), **measurement_options(args)}
     trials = whole_number(args.trials, "trials", 1)
     seed = whole_number(args.seed, "seed", 0)
-    if not args.json:
-        print(f"search stored in {args.db}", flush=True)
+    check_search_store(Path(args.db))  # before the results store is opened, which would change it
     db = _store(args.db)
     result = optimize(db, trials, conditions, args.robot, seed, Execution(workers=1, progress=not args.json))
     document = {
@@ -202,7 +201,10 @@ def run_optimize(args: argparse.Namespace) -> None:
     if args.json:
         emit_json(document)
         return
-    print(f"search {result.study_name}: {result.trials} trials; best {OBJECTIVE} {result.best_value:.3f} with")
+    print(
+        f"search {result.study_name} (stored in {args.db}): {result.trials} trials; best {OBJECTIVE} "
+        f"{result.best_value:.3f} with"
+    )
     for name, value in result.best.items():
         print(f"  {name} = {value:.4g}")
     if result.paper_value is None or result.improvement is None or result.uncertainty is None:

@@ -18,6 +18,7 @@ from hexgait.controllers.fixed import FixedGait
 from hexgait.description import load_robot
 from hexgait.errors import HexgaitError
 from hexgait.gait import GaitParameters
+from hexgait.parameters import in_group
 from hexgait.scenario import effective_parameters, walk_settings
 
 if TYPE_CHECKING:
@@ -132,6 +133,14 @@ def run_model(args: argparse.Namespace) -> None:
     robot = load_robot(args.robot)
     if export_format == "URDF":  # the robot alone: terrain, servo law and timestep belong to the MuJoCo scene
         from hexgait.urdf import write_urdf
+
+        given = [(p.option, getattr(args, p.name)) for p in in_group("physics") if getattr(args, p.name) is not None]
+        if given:
+            option, text = given[0]
+            raise HexgaitError(
+                f"{option} {text!r} describes the MuJoCo scene; a URDF export holds only the robot (export a .xml "
+                "for the scene)"
+            )
 
         write_urdf(robot, path)
         print(f"{path}: URDF, base_link and {len(robot.legs)} legs with foot frames, mass {robot.mass:.3f} kg")

@@ -35,6 +35,7 @@ except ImportError:
     _PORT_ERRORS = (OSError,)
 
 DEFAULT_BAUD = 1_000_000
+BAUD_RANGE = (9600, 4_500_000)  # bps: the slowest and fastest rates of the MX series (e-Manual, Baud Rate)
 DEFAULT_RETRIES = 3
 _LATE_WAIT = 0.1  # s to wait after a scan in which some servos did not answer: a late reply may still be on its way
 _SETTLE = 0.035  # s after a failed exchange: the SDK's own wait for a status packet (2 × its 16 ms latency timer + 2)
@@ -110,6 +111,8 @@ class ServoBus:
     length it asked for."""
 
     def __init__(self, port: str, protocol: int = 1, baud: int = DEFAULT_BAUD, retries: int = DEFAULT_RETRIES) -> None:
+        if not BAUD_RANGE[0] <= baud <= BAUD_RANGE[1]:
+            raise HexgaitError(f"baud rate {baud}: a Dynamixel bus runs at {BAUD_RANGE[0]:,} to {BAUD_RANGE[1]:,} bps")
         self.firmware = firmware(protocol)
         self.sdk = _sdk()
         self.protocol, self.table, self.retries = protocol, self.firmware.table, retries

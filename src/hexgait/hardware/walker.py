@@ -45,19 +45,22 @@ from typing import Any
 
 import numpy as np
 
-from hexgait.controllers.base import Command, Controller, Observation, OpenLoopController
+from hexgait import budget
+from hexgait.controllers.base import Command, Controller, Observation, OpenLoopController, Plan
 from hexgait.controllers.fixed import FixedGait
 from hexgait.description import RobotDescription
 from hexgait.errors import FaultError, HexgaitError
 from hexgait.gait import GaitParameters
 from hexgait.hardware.backend import DynamixelBackend, JointState
 from hexgait.hardware.bus import BusError, ServoBus, exception_name
+from hexgait.hardware.mapping import ServoMap
 from hexgait.recording import Recording
 
 ON_EXIT = ("hold", "release")
 DEFAULT_HOMING_SPEED = 0.3  # rad/s of the fastest joint while moving to the stance
 LATE_BUDGET = 0.5  # periods a tick may leave after its moment, by default, before the walk is stopped
 _PACE_READS = 3  # state reads timed at start-up; the fastest must fit in a period
+_BYTES_PER_TICK = 1024  # the log of a tick: 24 targets, goal ticks, angles, speeds and torques (an estimate)
 
 
 class DeadlineMissed(FaultError):  # noqa: N818 - named for what happened
@@ -110,6 +113,52 @@ class WalkFault(FaultError):  # noqa: N818 - named like FaultError, whose kind i
         self.log = log
 
 
+def check_walk(
+    robot: RobotDescription,
+    gait: GaitParameters,
+    cycles: int = 1,
+    read_every: int = 1,
+    on_exit: str = "hold",
+    homing_speed: float = DEFAULT_HOMING_SPEED,
+    late_budget: float | None = None,
+    controller: Controller | None = None,
+) -> Plan | None:
+    """Every refusal of :func:`run_hardware_walk` that needs no bus, to be made before a port is opened: the options,
+    the walk's length (:mod:`hexgait.budget`: its log in memory, its time) and, for an open-loop controller (default
+    the fixed gait), its whole plan — unreachable targets, joint limits, ticks outside the servos' limits. Returns that
+    plan (None for a closed-loop controller); the arguments are those of :func:`run_hardware_walk`."""
+    if on_exit not in ON_EXIT:
+        raise HexgaitError(f"on-exit {on_exit!r}: choose hold or release")
+    controller = controller or FixedGait(robot, gait)
+    rate = controller.gait.rate
+    if not 1 <= read_every <= rate:
+        raise HexgaitError(
+            f"read every {read_every} ticks: must be in [1, {math.floor(rate)}] at {rate:g} Hz, so that the alarms are "
+            "read at least once a second"
+        )
+    if not 0 < homing_speed <= robot.servo.speed_limit:
+        raise HexgaitError(f"homing speed {homing_speed} rad/s: must be in (0, {robot.servo.speed_limit:.3f}]")
+    if late_budget is not None and not late_budget > 0:
+        raise HexgaitError(f"late budget {late_budget} s: must be > 0")
+    if not isinstance(controller, OpenLoopController) and read_every != 1:
+        raise HexgaitError(f"read every {read_every} ticks: a closed-loop controller reads the state every tick")
+    if cycles < 1:
+        raise HexgaitError(f"cycles {cycles}: must be a whole number >= 1")
+    ticks = cycles * controller.gait.ticks_per_cycle
+    budget.check(
+        f"a hardware walk of {cycles:,} cycles ({ticks:,} control ticks, {ticks / rate:,.0f} s at {rate:g} Hz)",
+        memory=ticks * _BYTES_PER_TICK,
+        seconds=ticks / rate,
+    )
+    servos = ServoMap.from_robot(robot)
+    servos.to_ticks(controller.stance().q.reshape(24))  # refuses ticks outside the servos' limits
+    if not isinstance(controller, OpenLoopController):
+        return None
+    plan = controller.plan(ticks)
+    servos.to_ticks(plan.q.reshape(-1, 24))
+    return plan
+
+
 def run_hardware_walk(
     robot: RobotDescription,
     gait: GaitParameters,
@@ -122,6 +171,7 @@ def run_hardware_walk(
     stop: StopOnSignal | None = None,
     late_budget: float | None = None,
     controller: Controller | None = None,
+    plan: Plan | None = None,
 ) -> HardwareLog:
     """Walk ``cycles`` gait cycles on the robot behind ``bus``; see the module docstring for the safety rules.
 
@@ -138,30 +188,23 @@ def run_hardware_walk(
             :data:`LATE_BUDGET` periods: 25 ms at 20 Hz).
         controller: what tells the legs where to go (default: the paper's fixed gait, :class:`FixedGait`). A
             closed-loop controller reads the state every tick.
+        plan: what :func:`check_walk` returned for these arguments, when the caller checked them before opening the
+            bus (so that the walk is not planned twice); by default they are checked here.
 
     Returns the log when the gait finished or a signal stopped it (``stop_reason`` "finished" or "signal") and the
     servos were verified in the ``on_exit`` state. Raises :class:`~hexgait.errors.HexgaitError` for a refusal before
     anything moved, and :class:`WalkFault` for everything else.
     """
-    if on_exit not in ON_EXIT:
-        raise HexgaitError(f"on-exit {on_exit!r}: choose hold or release")
-    if not 1 <= read_every <= gait.rate:
-        raise HexgaitError(
-            f"read every {read_every} ticks: must be in [1, {math.floor(gait.rate)}] at {gait.rate:g} Hz, so that "
-            "the alarms are read at least once a second"
-        )
-    if not 0 < homing_speed <= robot.servo.speed_limit:
-        raise HexgaitError(f"homing speed {homing_speed} rad/s: must be in (0, {robot.servo.speed_limit:.3f}]")
-    late_budget = LATE_BUDGET / gait.rate if late_budget is None else late_budget
-    if not late_budget > 0:
-        raise HexgaitError(f"late budget {late_budget} s: must be > 0")
     controller = controller or FixedGait(robot, gait)
-    if not isinstance(controller, OpenLoopController) and read_every != 1:
-        raise HexgaitError(f"read every {read_every} ticks: a closed-loop controller reads the state every tick")
     stop = stop or StopOnSignal()
-    with stop:
+    with stop:  # from here on a signal, even while the walk is planned, is a clean stop
+        if plan is None:
+            plan = check_walk(robot, gait, cycles, read_every, on_exit, homing_speed, late_budget, controller)
+        late_budget = LATE_BUDGET / controller.gait.rate if late_budget is None else late_budget
         backend = DynamixelBackend(robot, bus)
-        walk = _Walk(robot, controller, backend, cycles, read_every, on_exit, homing_speed, late_budget, progress, stop)
+        walk = _Walk(
+            robot, controller, plan, backend, cycles, read_every, on_exit, homing_speed, late_budget, progress, stop
+        )
         try:
             with _without_collector_pauses():
                 reason = walk.run()
@@ -246,6 +289,7 @@ class _Walk:
         self,
         robot: RobotDescription,
         controller: Controller,
+        plan: Plan | None,
         backend: DynamixelBackend,
         cycles: int,
         read_every: int,
@@ -273,12 +317,9 @@ class _Walk:
         self.stance = controller.stance().q.ravel()
         self.ticks = cycles * self.gait.ticks_per_cycle
         self.plan: list[Command] | None = None
-        if isinstance(controller, OpenLoopController):
-            plan = controller.plan(self.ticks)
-            backend.goal_ticks(plan.q.reshape(-1, 24))  # refuses before anything moves
+        if plan is not None:  # checked (check_walk), as the stance: every target reachable, within the servos' limits
             self.plan = [Command(plan.q[k], plan.contact[k], plan.feet_body[k]) for k in range(self.ticks)]
         controller.reset()
-        backend.goal_ticks(self.stance)
         self.period = 1.0 / self.gait.rate
         self.reply_wait = self.period + late_budget  # a state read any longer misses the next tick's deadline
         self.log = _Log(self.ticks, self.gait.rate)

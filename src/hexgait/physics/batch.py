@@ -24,9 +24,9 @@ from hexgait.controllers.registry import make_controller
 from hexgait.description import RobotDescription
 from hexgait.physics.model import Scene, build_scene
 from hexgait.physics.sensing import recording
-from hexgait.physics.simulation import _BYTES_PER_STEP, _STATE, Simulation, place_standing, simulate
+from hexgait.physics.simulation import _STATE, Simulation, place_standing, simulate
 from hexgait.run_statistics import RunStatistics
-from hexgait.settings import WalkSettings
+from hexgait.settings import BYTES_PER_STEP, WalkSettings
 
 _WARNINGS = (mujoco.mjtWarning.mjWARN_CONTACTFULL, mujoco.mjtWarning.mjWARN_CNSTRFULL, mujoco.mjtWarning.mjWARN_BADQACC)
 _MAX_SPEED = 1000.0
@@ -70,9 +70,10 @@ def simulate_batch(
     if len(keys) != 1:
         raise ValueError(f"a batch shares one model and length; these walks have {len(keys)}")
     (key,) = keys
-    steps = (key.settle_ticks + key.gait_ticks) * key.steps_per_tick
+    steps = walks[0].physics_steps
     budget.check(
-        f"a batch of {len(walks)} walks of {steps:,} physics steps", memory=len(walks) * steps * _BYTES_PER_STEP
+        f"a batch of {len(walks)} walks, each of {walks[0].describe_length()}",
+        memory=len(walks) * steps * BYTES_PER_STEP,
     )
     scene = build_scene(robot, walks[0].terrain, key.servo, key.friction, key.timestep)
     model = scene.model

@@ -11,6 +11,7 @@ kinematics. Every robot geom collides with the ground and with the other robot g
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -38,6 +39,11 @@ _TOUCH_SITE_SCALE = 1.2  # the touch zone is a little larger than the foot ball
 _HFIELD_BASE = 0.05  # m of solid below the lowest heightfield point
 _BOX_BASE = 0.05  # m of solid below the floor under a terrain's box
 GROUND = "world"  # the body whose geoms are the ground: the world's own are the terrain's and nothing else
+
+# MuJoCo prints its warnings on standard error and appends them to MUJOCO_LOG.TXT in the working folder. hexgait
+# reads the data's warning counters itself and raises on those that spoil a walk (a DivergenceError, one line), so
+# MuJoCo's own words go to this module's logger, silent unless the application configures logging.
+mujoco.set_mju_user_warning(logging.getLogger(__name__).warning)
 
 
 @dataclass(frozen=True, eq=False)

@@ -145,7 +145,7 @@ def simulate(
         raise HexgaitError(f"warm-up cycles {settings.warmup_cycles}: must be a whole number >= 0")
     total_steps = (settle_ticks + gait_ticks) * steps
     budget.check(
-        f"a walk of {settle_ticks + gait_ticks:,} control ticks ({total_steps:,} physics steps)",
+        f"a walk of {settings.describe_length()}",
         memory=total_steps * _BYTES_PER_STEP,
         seconds=total_steps * _SECONDS_PER_STEP,
     )

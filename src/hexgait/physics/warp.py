@@ -44,9 +44,9 @@ from hexgait.errors import HexgaitError
 from hexgait.physics.batch import BatchKey, batch_key, prepare_walk
 from hexgait.physics.model import Scene, build_scene
 from hexgait.physics.sensing import recording
-from hexgait.physics.simulation import _BYTES_PER_STEP, DivergenceError, Simulation
+from hexgait.physics.simulation import DivergenceError, Simulation
 from hexgait.run_statistics import RunStatistics
-from hexgait.settings import WalkSettings
+from hexgait.settings import BYTES_PER_STEP, WalkSettings
 
 _MAX_SPEED = 1000.0  # rad/s or m/s, as for C MuJoCo (hexgait.physics.simulation)
 _NCONMAX = 64  # contacts per world: six feet, and room for self-collisions and a body on the ground
@@ -132,8 +132,8 @@ def simulate_worlds(
     where = _device(device)
     steps = (key.settle_ticks + key.gait_ticks) * key.steps_per_tick
     budget.check(
-        f"a batch of {len(walks)} walks of {steps:,} physics steps",
-        memory=len(walks) * key.gait_ticks * key.steps_per_tick * _BYTES_PER_STEP,
+        f"a batch of {len(walks)} walks, each of {walks[0].describe_length()}",
+        memory=len(walks) * key.gait_ticks * key.steps_per_tick * BYTES_PER_STEP,
     )
     scene = build_scene(robot, walks[0].terrain, key.servo, key.friction, key.timestep)
     results: list[Simulation | Exception | None] = [None] * len(walks)

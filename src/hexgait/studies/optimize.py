@@ -27,11 +27,12 @@ from hexgait import budget
 from hexgait.description import load_robot, robot_file
 from hexgait.errors import HexgaitError
 from hexgait.fingerprint import source_fingerprint
-from hexgait.scenario import effective_parameters
+from hexgait.scenario import effective_parameters, walk_settings
+from hexgait.settings import check_walk_budget
 from hexgait.studies.numerics import NumericalError, numerical_errors
 from hexgait.studies.progress import Progress
 from hexgait.studies.runner import Execution, SweepSummary
-from hexgait.studies.store import ResultsStore
+from hexgait.studies.store import ResultsStore, table_columns
 from hexgait.studies.study import Row, scenario_runner
 
 OBJECTIVE = "electrical_cost_of_transport"
@@ -47,6 +48,12 @@ CYCLE_SIXTHS = (7, 40)  # cycle of 6 m ticks: 2.1 to 12 s at 20 Hz
 DEFAULT_WARMUP_CYCLES = 1  # steady state: the entry from the standing stance is not what a gait costs
 SEARCHED = (*SPACE, "cycle_time", "duty_factor", "gait")
 _SECONDS_PER_TRIAL = 0.5  # the cheapest trial (a short mx106 walk) on one core
+MAX_SEED = 2**32 - 1  # the sampler's seed seeds NumPy's Mersenne Twister
+_OPTUNA_COLUMNS = {  # Optuna's own tables, by the columns a search store's must have where it has the table
+    "studies": {"study_id", "study_name"},
+    "trials": {"trial_id", "study_id", "state"},
+    "version_info": {"schema_version", "library_version"},
+}
 
 
 @dataclass(frozen=True)
@@ -101,6 +108,21 @@ def search_identity(conditions: dict[str, Any], robot: str | None) -> dict[str, 
     }
 
 
+def check_search_store(db: Path) -> None:
+    """Refuse a file whose tables that Optuna would use are not Optuna's (someone else's ``studies`` table, say):
+    Optuna would fail on it, after changing it. The file is only read."""
+    if not db.is_file() or db.stat().st_size == 0:
+        return  # a new store; anything else but a file is refused by the results store
+    tables = table_columns(db)
+    for name, needed in _OPTUNA_COLUMNS.items():
+        if name in tables and not needed <= tables[name]:
+            shown = ", ".join(sorted(tables[name]))
+            raise HexgaitError(
+                f"{str(db)!r} is not a hexgait optimize store: its {name!r} table is not Optuna's (columns {shown}); "
+                "give another --db"
+            )
+
+
 def study_name(identity: dict[str, Any]) -> str:
     digest = hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()
     return f"hexgait-optimize-{digest[:16]}"
@@ -122,25 +144,33 @@ def optimize(
         raise HexgaitError("optimize needs Optuna: pip install optuna") from None
     if trials < 1:
         raise HexgaitError(f"trials {trials}: must be >= 1")
+    if not 0 <= seed <= MAX_SEED:
+        raise HexgaitError(f"seed {seed}: must be a whole number in [0, {MAX_SEED}] (the sampler's seed)")
     budget.check(f"{trials:,} trials", seconds=trials * _SECONDS_PER_TRIAL)
     clash = sorted(set(conditions) & set(SEARCHED))
     if clash:
         raise HexgaitError(f"{clash[0]} is searched; it cannot also be fixed")
     conditions = {"warmup_cycles": DEFAULT_WARMUP_CYCLES, **conditions}
     identity = search_identity(conditions, robot)
+    rate = conditions.get("rate", 20.0)
+    longest = {**conditions, "gait": "wave", **PAPER_CHOICE, "cycle_time": 6 * CYCLE_SIXTHS[1] / rate}
+    check_walk_budget(walk_settings(longest), "the longest trial, a walk")
+    check_search_store(db)
     name = study_name(identity)
     execution = execution or Execution(workers=1)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     db.parent.mkdir(parents=True, exist_ok=True)
-    study = optuna.create_study(
-        study_name=name,
-        storage=f"sqlite:///{db}",
-        load_if_exists=True,
-        direction="minimize",
-        sampler=optuna.samplers.TPESampler(seed=seed),
-    )
+    try:
+        study = optuna.create_study(
+            study_name=name,
+            storage=f"sqlite:///{db}",
+            load_if_exists=True,
+            direction="minimize",
+            sampler=optuna.samplers.TPESampler(seed=seed),
+        )
+    except (optuna.exceptions.StorageInternalError, RuntimeError) as exc:  # a store of another Optuna schema, say
+        raise HexgaitError(f"{db} cannot hold the search: {str(exc).splitlines()[0]}") from None
     study.set_user_attr("identity", identity)
-    rate = conditions.get("rate", 20.0)
     sweeps: list[SweepSummary] = []
     quiet = Execution(execution.backend, 1, execution.address, progress=False)
     meter = Progress(trials, f"optimize ({name})", enabled=execution.progress, unit="trial")
@@ -170,8 +200,8 @@ def optimize(
             meter.advance(trial.state != optuna.trial.TrialState.COMPLETE, best)
 
         study.optimize(objective, n_trials=trials, catch=(), callbacks=[report])
-        meter.close()
         completed = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
+        meter.close(succeeded=bool(completed))
         if not completed:
             raise HexgaitError(_why_none_walked(study, conditions, run))
         best = study.best_trial
@@ -203,12 +233,14 @@ def _outcome(row: Row) -> str:
 
 def _why_none_walked(study: Any, conditions: dict[str, Any], run: Any) -> str:
     """How the trials ended, and which condition is to blame: the paper's gait is walked with each given condition
-    put back to its default in turn; the conditions whose default lets it walk are named."""
-    outcomes: dict[str, int] = {}
-    for trial in study.trials:
-        outcome = str(trial.user_attrs.get("outcome", "did not finish"))
-        outcomes[outcome] = outcomes.get(outcome, 0) + 1
-    ended = "; ".join(f"{n} {o}" for o, n in sorted(outcomes.items(), key=lambda item: -item[1]))
+    put back to its default in turn; the conditions whose default lets it walk are named. One line."""
+    outcomes = [str(trial.user_attrs.get("outcome", "did not finish")) for trial in study.trials]
+    kinds: dict[str, int] = {}
+    for outcome in outcomes:
+        kind = outcome.partition(":")[0]
+        kinds[kind] = kinds.get(kind, 0) + 1
+    ended = ", ".join(f"{n} {kind}" for kind, n in sorted(kinds.items(), key=lambda item: -item[1]))
+    first = outcomes[0] if outcomes else "none ran"
     given = {k: v for k, v in conditions.items() if k != "warmup_cycles"}
     paper = {"gait": "wave", **PAPER_CHOICE}
     blamed = [
@@ -219,11 +251,7 @@ def _why_none_walked(study: Any, conditions: dict[str, Any], run: Any) -> str:
     shown = ", ".join(f"{k} = {v}" for k, v in sorted(given.items())) or "the defaults"
     if blamed:
         culprits = " or ".join(f"{name} = {given[name]}" for name in blamed)
-        return (
-            f"none of the {len(study.trials)} trials walked under {shown} ({ended}): {culprits} is what no gait of the "
-            "search walks under — with it at its default, the paper's gait walks"
-        )
-    return (
-        f"none of the {len(study.trials)} trials walked under {shown} ({ended}), and putting any one condition back "
-        "to its default does not let the paper's gait walk either"
-    )
+        verdict = f"{culprits} is what no gait of the search walks under (at its default, the paper's gait walks)"
+    else:
+        verdict = "putting any one condition back to its default does not let the paper's gait walk either"
+    return f"none of the {len(outcomes)} trials walked under {shown}: {verdict}; {ended}; the first {first}"

@@ -31,11 +31,12 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
-from hexgait import __version__
+from hexgait import __version__, budget
 from hexgait.description import load_robot, robot_file
 from hexgait.errors import HexgaitError, UnknownNameError
 from hexgait.fingerprint import source_fingerprint
 from hexgait.scenario import effective_parameters, walk_settings
+from hexgait.settings import SECONDS_PER_STEP, check_walk_budget
 from hexgait.studies.progress import Progress
 from hexgait.studies.store import ResultsStore
 
@@ -62,12 +63,20 @@ def make_points(scenarios: Sequence[dict[str, Any]], robot: str | Path | None = 
     robot_path = str(robot_file(robot))
     robot_text = Path(robot_path).read_text(encoding="utf-8")
     robot_hash = hashlib.sha256(robot_text.encode()).hexdigest()
-    points = []
+    points, steps = [], 0
     for params in scenarios:
         effective = effective_parameters(params)  # refuses unknown parameters and bad values up front
+        settings = walk_settings(params)
+        check_walk_budget(settings, f"point ({_shown(params)}): a walk")  # refused now, not as a failed row
+        steps += settings.physics_steps
         identity = json.dumps({"params": effective, "robot": robot_hash}, sort_keys=True)
         points.append(Point(hashlib.sha256(identity.encode()).hexdigest()[:32], dict(params), robot_path))
+    budget.check(f"{len(points):,} points of {steps:,} physics steps in all", seconds=steps * SECONDS_PER_STEP)
     return points
+
+
+def _shown(params: dict[str, Any]) -> str:
+    return ", ".join(f"{name} = {value}" for name, value in params.items()) or "the defaults"
 
 
 def run_point(point: Point) -> dict[str, Any]:

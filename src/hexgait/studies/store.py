@@ -7,6 +7,7 @@ committed at once, so a sweep killed at any moment loses at most the points in f
 
 from __future__ import annotations
 
+import os
 import sqlite3
 from dataclasses import fields
 from pathlib import Path
@@ -46,15 +47,21 @@ _SQLITE_HEADER = b"SQLite format 3\x00"
 
 class ResultsStore:
     """A results file, opened (and created if absent). A file that is not SQLite, is read-only, or holds a
-    ``results`` table that is not hexgait's is refused, naming the file."""
+    ``results`` table that is not hexgait's is refused, naming the file.
 
-    def __init__(self, path: Path) -> None:
+    ``read_only`` opens an existing store only to read it (an export): a file without hexgait's ``results`` table —
+    empty, or someone else's database — is refused, and nothing in the file can change."""
+
+    def __init__(self, path: Path, read_only: bool = False) -> None:
         self.path = Path(path)
         _check_file(self.path)
+        if read_only:
+            self._db = self._open_read_only()
+            return
         self.path.parent.mkdir(parents=True, exist_ok=True)
         try:
             self._db = sqlite3.connect(self.path, timeout=30.0)
-            self._check_table()
+            _check_columns({info[1] for info in self._db.execute("PRAGMA table_info(results)")}, self.path)
             self._db.execute("PRAGMA journal_mode=WAL")
             self._db.execute("PRAGMA synchronous=NORMAL")
             columns = ", ".join(f'"{name}" {kind}' for name, kind in _FIXED_COLUMNS.items())
@@ -67,15 +74,12 @@ class ResultsStore:
         except sqlite3.DatabaseError as exc:
             raise HexgaitError(f"results file {str(self.path)!r} is not a usable SQLite database: {exc}") from None
 
-    def _check_table(self) -> None:
-        """A ``results`` table already there must be hexgait's: its key and status columns."""
-        existing = {info[1] for info in self._db.execute("PRAGMA table_info(results)")}
-        if existing and not {"key", "status"} <= existing:
-            shown = ", ".join(sorted(existing)[:6])
-            raise HexgaitError(
-                f"results file {str(self.path)!r} holds a 'results' table that is not hexgait's (columns {shown}…); "
-                "give another --db"
-            )
+    def _open_read_only(self) -> sqlite3.Connection:
+        columns = table_columns(self.path).get("results")
+        if columns is None:
+            raise HexgaitError(f"results file {str(self.path)!r} holds no 'results' table: it is not a results store")
+        _check_columns(columns, self.path)
+        return _read_only(self.path)
 
     def close(self) -> None:
         self._db.close()
@@ -156,12 +160,53 @@ class ResultsStore:
                 self._db.execute(f'ALTER TABLE results ADD COLUMN "{name}" {kind}')
 
 
+def table_columns(path: Path) -> dict[str, set[str]]:
+    """The tables of an existing SQLite file and the names of their columns, read without changing the file."""
+    _check_file(path)
+    db = _read_only(path)
+    try:
+        names = [name for (name,) in db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")]
+        quoted = {name: name.replace('"', '""') for name in names}
+        return {name: {info[1] for info in db.execute(f'PRAGMA table_info("{quoted[name]}")')} for name in names}
+    except sqlite3.DatabaseError as exc:
+        raise HexgaitError(f"results file {str(path)!r} is not a usable SQLite database: {exc}") from None
+    finally:
+        db.close()
+
+
+def _read_only(path: Path) -> sqlite3.Connection:
+    """An existing SQLite file opened so that nothing can change it. A writable file is opened read-write but refuses
+    every write (query_only), so that the last reader of a store in WAL mode removes the -wal and -shm files it
+    needed; a read-only file is opened read-only."""
+    if not path.exists():
+        raise HexgaitError(f"results file {str(path)!r} does not exist")
+    mode = "rw" if os.access(path, os.W_OK) else "ro"
+    try:
+        db = sqlite3.connect(f"{path.resolve().as_uri()}?mode={mode}", uri=True, timeout=30.0)
+        db.execute("PRAGMA query_only = ON")
+    except sqlite3.DatabaseError as exc:
+        raise HexgaitError(f"results file {str(path)!r} is not a usable SQLite database: {exc}") from None
+    return db
+
+
+def _check_columns(columns: set[str], path: Path) -> None:
+    """A ``results`` table (of these columns) already there must be hexgait's: its key and status columns."""
+    if columns and not {"key", "status"} <= columns:
+        shown = ", ".join(sorted(columns)[:6])
+        raise HexgaitError(
+            f"results file {str(path)!r} holds a 'results' table that is not hexgait's (columns {shown}…); "
+            "give another --db"
+        )
+
+
 def _check_file(path: Path) -> None:
     """An existing path must be a SQLite file (an empty file is a new store)."""
     if not path.exists():
         return
+    if path.is_dir():
+        raise HexgaitError(f"results file {str(path)!r} is a directory; give a file name")
     if not path.is_file():
-        raise HexgaitError(f"results file {str(path)!r} is not a file")
+        raise HexgaitError(f"results file {str(path)!r} is not a regular file")
     try:
         with path.open("rb") as file:
             header = file.read(len(_SQLITE_HEADER))
@@ -173,8 +218,5 @@ def _check_file(path: Path) -> None:
 
 def load_results(path: str | Path) -> Any:
     """The results of a store as a pandas DataFrame, one row per point."""
-    path = Path(path)
-    if not path.is_file():
-        raise HexgaitError(f"results file {str(path)!r} does not exist")
-    with ResultsStore(path) as store:
+    with ResultsStore(Path(path), read_only=True) as store:
         return store.dataframe()
