@@ -544,6 +544,31 @@ CASES = [
     case("hw-emulate-overload-unknown-id", "hw emulate --overload 99@1", mentions="99", limit=EMULATE_LIMIT),
     case("hw-emulate-overload-negative-time", "hw emulate --overload 7@-1", mentions="overload", limit=EMULATE_LIMIT),
     case("hw-emulate-protocol-3", "hw emulate --protocol 3", mentions="3", limit=EMULATE_LIMIT),
+    case("hw-emulate-baud-negative", "hw emulate --baud -5", mentions="-5", limit=EMULATE_LIMIT),
+    case("hw-emulate-baud-zero", "hw emulate --physics --baud 0", mentions="baud", limit=EMULATE_LIMIT),
+    case("hw-emulate-terrain-unknown", "hw emulate --physics --terrain moon", mentions="moon", limit=EMULATE_LIMIT),
+    case("hw-emulate-servo-unknown", "hw emulate --physics --servo dc", mentions="dc", limit=EMULATE_LIMIT),
+    case(
+        "hw-emulate-timestep-too-coarse",
+        "hw emulate --physics --timestep 0.01",
+        mentions="timestep",
+        limit=EMULATE_LIMIT,
+    ),
+    case("hw-emulate-max-lag-zero", "hw emulate --physics --max-lag 0", mentions="max lag", limit=EMULATE_LIMIT),
+    case("hw-emulate-max-lag-nan", "hw emulate --physics --max-lag nan", mentions="max lag", limit=EMULATE_LIMIT),
+    case("hw-emulate-record-not-npz", "hw emulate --physics --record run.txt", mentions=".npz", limit=EMULATE_LIMIT),
+    case(
+        "hw-emulate-terrain-without-physics",
+        "hw emulate --terrain slope:10",
+        mentions=("--terrain", "--physics"),
+        limit=EMULATE_LIMIT,
+    ),
+    case(
+        "hw-emulate-record-without-physics",
+        "hw emulate --record run.npz",
+        mentions=("--record", "--physics"),
+        limit=EMULATE_LIMIT,
+    ),
     # --- ray -------------------------------------------------------------------------------------------------------
     case(
         "sweep-ray-unreachable", f"{SWEEP} --backend ray --address 127.0.0.1:1", mentions="127.0.0.1:1", limit=RAY_LIMIT

@@ -3,21 +3,33 @@
 from __future__ import annotations
 
 import argparse
+import gc
 import signal
 import sys
 import threading
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from hexgait.cli.arguments import add_json_option, add_robot_option, number
 from hexgait.cli.gait import add_gait_options, cycles, gait_options
+from hexgait.cli.options import add_parameter_options, parameter_options
 from hexgait.cli.output import emit_json
 from hexgait.cli.paths import RECORDING, output_file
-from hexgait.description import load_robot
+from hexgait.description import RobotDescription, load_robot
 from hexgait.errors import FaultError, HexgaitError
-from hexgait.scenario import gait_parameters
+from hexgait.scenario import effective_parameters, gait_parameters
+
+if TYPE_CHECKING:
+    from hexgait.hardware.emulator import Faults
+    from hexgait.physics.realtime import RealTimeRobot
 
 _MAX_ID = 252  # the largest Dynamixel ID (253 is reserved, 254 broadcast)
+_BODY_PARAMETERS = ("terrain", "grid_spacing", "heading_deg", "friction", "servo", "timestep")  # of --physics
+_BODY_DEFAULTS = {"servo": "mx106"}  # the emulated servos' own law
+_MAX_LAG_MS = "250"  # the simulation may trail the host clock by this much before it stops
+# The bus thread and the physics thread share the interpreter: hand it over every 0.5 ms rather than 5 ms, so that
+# a reply waits no longer for the physics than a servo's would.
+_SWITCH_INTERVAL = 0.0005
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -58,6 +70,25 @@ def register(commands: argparse._SubParsersAction) -> None:
     emulate.add_argument("--delay-ms", default="0", metavar="MS", help="delay before every reply")
     emulate.add_argument("--silent-after", metavar="S", help="stop answering S seconds after the first packet")
     emulate.add_argument("--overload", default="", metavar="ID@S,...", help="servo ID raises overload after S s")
+    emulate.add_argument(
+        "--baud",
+        metavar="BPS",
+        help="model the bus's timing at BPS bits/s: 10 bits a byte, one packet at a time (default: not modelled)",
+    )
+    emulate.add_argument(
+        "--physics",
+        action="store_true",
+        help="the servos drive the simulated robot (MuJoCo, in real time) instead of moving by themselves",
+    )
+    emulate.add_argument(
+        "--record", metavar="FILE.npz", help="with --physics: save the simulated robot's recording when stopped"
+    )
+    emulate.add_argument(
+        "--max-lag",
+        metavar="MS",
+        help=f"with --physics: stop when the simulation trails the host clock by more than MS (default {_MAX_LAG_MS})",
+    )
+    add_parameter_options(emulate, "physics", only=_BODY_PARAMETERS, defaults=_BODY_DEFAULTS)
     add_robot_option(emulate)
     emulate.set_defaults(handler=run_hw_emulate)
 
@@ -169,16 +200,105 @@ def run_hw_emulate(args: argparse.Namespace) -> None:
         silent_after=None if args.silent_after is None else number(args.silent_after, "silent after"),
         overload=dict(_overload(item) for item in args.overload.split(",") if item.strip()),
     )
+    baud = None if args.baud is None else _whole(args.baud, "baud rate", 1)
+    if args.physics:
+        _emulate_body(args, robot, ids, faults, baud)
+        return
+    given = [name for name in ("record", "max_lag", *_BODY_PARAMETERS) if _given(args, name)]
+    if given:
+        option = "--" + given[0].replace("_", "-")
+        raise HexgaitError(f"{option} goes with --physics: without it the servos drive no simulated robot")
+    done = _until_signal()
+    with BusEmulator(ids, args.protocol, faults, baud=baud) as emulator:
+        print(emulator.device, flush=True)  # the first line: the device to open
+        sys.stderr.write(f"emulating {_chain(ids, args.protocol, baud)}; stop with Ctrl-C\n")
+        done.wait()
+
+
+def _emulate_body(
+    args: argparse.Namespace, robot: RobotDescription, ids: list[int], faults: Faults, baud: int | None
+) -> None:
+    """The servos on the simulated robot until a signal; its recording (``--record``) once stopped. A simulation
+    that cannot keep up with real time stops, says so, and leaves the bus silent until the signal."""
+    from hexgait.hardware.emulator import BusEmulator
+    from hexgait.hardware.plant import Body
+    from hexgait.physics.realtime import RealTimeRobot
+    from hexgait.scenario import walk_settings
+
+    record = output_file(args.record, "--record", RECORDING) if args.record else None
+    max_lag = number(args.max_lag or _MAX_LAG_MS, "max lag") / 1000.0
+    parameters = parameter_options(args, "physics")
+    settings = walk_settings(parameters)
+    done = _until_signal()
+    sys.setswitchinterval(_SWITCH_INTERVAL)
+    with (
+        RealTimeRobot(robot, settings, max_lag, record=record is not None) as world,
+        BusEmulator(ids, args.protocol, faults, Body(robot, world), baud) as emulator,
+    ):
+        gc.collect()
+        gc.freeze()  # what exists now is never collected: no collector pause stalls a reply (see walker.py)
+        print(emulator.device, flush=True)  # the first line: the device to open
+        sys.stderr.write(
+            f"emulating {_chain(ids, args.protocol, baud)} on the simulated robot (terrain {settings.terrain.spec}, "
+            f"servo law {settings.servo}, {settings.physics_timestep * 1000:g} ms steps) in real time; "
+            "stop with Ctrl-C\n"
+        )
+        while not done.wait(0.05) and world.failure is None:
+            pass  # the bus and the physics serve in their own threads
+        if world.failure is not None:
+            sys.stderr.write(f"{world.failure}; the simulation has stopped and the bus is silent\n")
+            done.wait()
+    torque = {servo_id: servo.get("torque_enable") for servo_id, servo in emulator.servos.items()}
+    if record is not None:
+        _record_body(record, robot, world, parameters, args.protocol, baud, torque)
+    if world.failure is not None:
+        raise FaultError(world.failure)
+
+
+def _record_body(
+    path: Path,
+    robot: RobotDescription,
+    world: RealTimeRobot,
+    parameters: dict[str, Any],
+    protocol: int,
+    baud: int | None,
+    torque: dict[int, int],
+) -> None:
+    from hexgait.recording import save_recording
+
+    recording = world.recording()
+    if recording is None:
+        raise FaultError(f"no physics step was simulated: nothing to record in {path}")
+    meta = {
+        "settings": effective_parameters(parameters),
+        "emulator": {
+            "protocol": protocol,
+            "baud": baud,
+            "stop_reason": world.failure or "signal",
+            "torque_enable": {str(servo_id): on for servo_id, on in torque.items()},
+        },
+    }
+    save_recording(recording, path, robot, meta)
+    sys.stderr.write(f"recording of {recording.t[-1]:.1f} s written to {path}\n")
+
+
+def _given(args: argparse.Namespace, name: str) -> bool:
+    """Whether option ``name`` was given a value other than its default."""
+    value = getattr(args, name)
+    return value is not None and value != _BODY_DEFAULTS.get(name)
+
+
+def _chain(ids: list[int], protocol: int, baud: int | None) -> str:
+    timing = "its timing not modelled" if baud is None else f"at {baud:,} bit/s"
+    return f"{len(ids)} MX-106 servos (IDs {min(ids)}-{max(ids)}), protocol {protocol}, {timing}"
+
+
+def _until_signal() -> threading.Event:
+    """An event that SIGINT or SIGTERM sets."""
     done = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: done.set())
-    with BusEmulator(ids, args.protocol, faults) as emulator:
-        print(emulator.device, flush=True)  # the first line: the device to open
-        sys.stderr.write(
-            f"emulating {len(ids)} MX-106 servos (IDs {min(ids)}-{max(ids)}), protocol {args.protocol}; "
-            "stop with Ctrl-C\n"
-        )
-        done.wait()
+    return done
 
 
 def _overload(item: str) -> tuple[int, float]:

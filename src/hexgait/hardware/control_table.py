@@ -63,7 +63,7 @@ class ControlTable:
     items: tuple[Item, ...]
     state_block: tuple[int, int]  # (address, length) read back every tick: position, speed, load, temperature
 
-    @property
+    @cached_property
     def size(self) -> int:
         """Bytes from address 0 to the end of the last item."""
         return max(item.end for item in self.items)

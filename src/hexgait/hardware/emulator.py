@@ -30,11 +30,23 @@ describes (https://emanual.robotis.com/docs/en/dxl/protocol1/, .../protocol2/, .
   fault. Protocol 1.0 reports them in every status; where Shutdown selects them the output drops to 0 (Torque Limit
   cleared). Protocol 2.0 latches them in Hardware Error Status, sets the alert bit 0x80 of every status, and where
   Shutdown selects them clears Torque Enable until a Reboot.
-- With the torque on, the shaft moves toward its goal (Joint and Multi-turn Mode; Position, Extended Position and
-  Current-based Position Control Mode) at the no-load speed of 45 rpm, or Moving Speed (1.0) / Profile Velocity
-  (2.0) when lower. Not modelled: wheel, velocity, current and PWM control (the shaft holds), load and current,
-  acceleration profiles, offsets, resolution divider, drive mode, secondary ID, bus watchdog, baud rate (a pty
-  carries any).
+- Without a body, the shaft moves toward its goal with the torque on (Joint and Multi-turn Mode; Position, Extended
+  Position and Current-based Position Control Mode) at the no-load speed of 45 rpm, or Moving Speed (1.0) / Profile
+  Velocity (2.0) when lower, and reports no load. Not modelled: wheel, velocity, current and PWM control (the shaft
+  holds), acceleration profiles, offsets, resolution divider, drive mode, secondary ID, bus watchdog, the Baud Rate
+  item (a pty carries any rate; the bus's timing is the wire's, below).
+- With a body (:class:`~hexgait.hardware.plant.Body`, a simulated robot), each shaft is one of its joints: the
+  goal is the joint's position target, approached at most at Moving Speed / velocity-based Profile Velocity where
+  they are set; the torque is capped at 1.0's Torque Limit share of the maximum (stall) torque, or at 2.0's Goal
+  Current through the torque constant in Current-based Position Control; with the torque off, or in a mode that
+  ignores Goal Position, the joint is limp. Present Position and speed are the joint's; Present Load (1.0: the
+  share of the stall torque, 1,023 at 100 %, bit 10 for clockwise) and Present Current (2.0: torque / Kt in
+  3.36 mA units) are its actuator's torque; Present Voltage is the datasheet's supply voltage and Present
+  Temperature the control table's 35 °C, both constant (neither is modelled); Present PWM is not modelled (0).
+  When the body stops (it cannot keep up with real time), the bus falls silent.
+- With a baud rate given (:class:`~hexgait.hardware.wire.Wire`), every packet costs the time its bytes take on a
+  half-duplex line: an instruction is executed when its last byte has arrived, and each status packet is released
+  when its last byte would have reached the host.
 
 Faults on demand (:class:`Faults`): servos that never answer, every N-th status packet corrupted, replies delayed,
 the whole bus going silent after some time, a servo raising an overload alarm after some time.
@@ -65,6 +77,7 @@ from hexgait.hardware.control_table import (
     ControlTable,
     Item,
 )
+from hexgait.hardware.plant import Body, ServoJoint, ShaftState
 from hexgait.hardware.protocol import (
     ACTION,
     BROADCAST,
@@ -86,6 +99,7 @@ from hexgait.hardware.protocol import (
     decode,
     encode,
 )
+from hexgait.hardware.wire import Wire
 
 MAX_SPEED_TICKS = mx106.ticks_per_second(45.0)  # ticks/s at 45 rpm, the no-load speed at 12 V
 _RESYNC_SILENCE = 0.05  # s without a byte after which an incomplete packet is given up
@@ -93,6 +107,7 @@ _RETURN_DELAY_UNIT = 2e-6  # s per unit of Return Delay Time
 _READS = (READ, SYNC_READ, BULK_READ)  # answered from Status Return Level 1
 _CLEAR_KEY = bytes([0x01, 0x44, 0x58, 0x4C, 0x22])  # Clear's parameters: reset the multi-turn count
 _FOLLOWS_GOAL_P2 = (3, 4, 5)  # Operating Modes that drive the shaft to Goal Position
+_CURRENT_BASED_POSITION = 5  # the Operating Mode whose Goal Current caps the torque
 Reply = tuple["EmulatedServo", bytes]
 
 
@@ -139,6 +154,12 @@ class Faults:
                 raise HexgaitError(f"overload {servo}@{after:g}: {servo} is not one of the servo IDs {_id_ranges(ids)}")
 
 
+def _sleep_until(moment: float) -> float:
+    """Sleep until ``moment`` (``time.monotonic`` seconds); the moment."""
+    time.sleep(max(0.0, moment - time.monotonic()))
+    return moment
+
+
 def _whole(value: object) -> bool:
     return isinstance(value, int | float) and not isinstance(value, bool) and float(value).is_integer()
 
@@ -159,18 +180,21 @@ def _id_ranges(ids: Collection[int]) -> str:
 
 
 class EmulatedServo:
-    """One MX-106: its control table, a shaft that moves toward its goal, and its firmware's rules for writes."""
+    """One MX-106: its control table, a shaft that moves toward its goal — by itself, or as the ``joint`` of a
+    body — and its firmware's rules for writes."""
 
-    def __init__(self, servo_id: int, table: ControlTable) -> None:
+    def __init__(self, servo_id: int, table: ControlTable, joint: ServoJoint | None = None) -> None:
         self.table = table
         self.errors: ErrorCodes = ERRORS[table.protocol]
         self.memory = bytearray(table.size)
-        self.position = 2048.0  # ticks: where the shaft is
+        self.joint = joint
+        self.position = 2048.0 if joint is None else joint.read().position  # ticks: where the shaft is
         self.overloaded = False
         self.registered: tuple[int, bytes] | None = None  # a Reg Write waiting for Action
         self._started = self._updated = time.monotonic()
         self._load(self.table.items)
         self.set("id", servo_id)
+        self._drive()
 
     @property
     def id(self) -> int:
@@ -234,6 +258,7 @@ class EmulatedServo:
         self.overloaded = False
         self.registered = None
         self._load(item for item in self.table.items if not item.eeprom)
+        self._drive()
 
     def factory_reset(self, keep: tuple[str, ...]) -> None:
         """Every item to its factory value except those named in ``keep``."""
@@ -248,11 +273,13 @@ class EmulatedServo:
         self.update()
 
     def update(self) -> None:
-        """Move the shaft toward the goal since the last update, refresh the present values, apply the alarms."""
+        """Move the shaft toward the goal since the last update (or read where the body's joint is), refresh the
+        present values, apply the alarms."""
         now = time.monotonic()
         dt, self._updated = now - self._updated, now
-        speed = self._move(dt)
-        self._report(speed, now)
+        shaft = self._move(dt) if self.joint is None else self.joint.read()
+        self.position = shaft.position
+        self._report(shaft, now)
         self._shut_down()
 
     def _load(self, items: Iterable[Item]) -> None:
@@ -336,15 +363,33 @@ class EmulatedServo:
         for item, value in writes:
             self.set(item.name, value)
         self._shut_down()
+        self._drive()
 
-    def _move(self, dt: float) -> float:
-        """Step the shaft toward the goal over ``dt`` s; its speed in ticks/s."""
+    def _move(self, dt: float) -> ShaftState:
+        """The shaft without a body, stepped toward the goal over ``dt`` s: no load."""
         if not self._drives_goal() or dt <= 0:
-            return 0.0
-        reach = self._speed_limit() * dt
+            return ShaftState(self.position, 0.0, 0.0)
+        reach = min(MAX_SPEED_TICKS, self._profile_speed()) * dt
         step = max(-reach, min(reach, self.get("goal_position") - self.position))
-        self.position += step
-        return step / dt
+        return ShaftState(self.position + step, step / dt, 0.0)
+
+    def _drive(self) -> None:
+        """Command the body's joint as the control table says now."""
+        if self.joint is not None:
+            self.joint.drive(self.get("goal_position"), self._profile_speed(), self._torque_cap(self.joint))
+
+    def _torque_cap(self, joint: ServoJoint) -> float:
+        """N·m the shaft may exert: none with the torque off or in a mode that ignores Goal Position; in 1.0 Torque
+        Limit's share of the maximum (stall) torque; in 2.0's Current-based Position Control Goal Current through the
+        torque constant; else the stall torque."""
+        if not self._drives_goal():
+            return 0.0
+        servo = joint.servo
+        if self.table.protocol == 1:
+            return servo.stall_torque * self.get("torque_limit") / self.table.field("torque_limit").high
+        if self.get("operating_mode") == _CURRENT_BASED_POSITION:
+            return abs(self.get("goal_current")) * mx106.CURRENT_UNIT_P2 * servo.torque_constant
+        return servo.stall_torque
 
     def _drives_goal(self) -> bool:
         if not self.get("torque_enable"):
@@ -353,26 +398,31 @@ class EmulatedServo:
             return self._mode_p1() != "wheel" and self.get("torque_limit") > 0
         return self.get("operating_mode") in _FOLLOWS_GOAL_P2
 
-    def _speed_limit(self) -> float:
-        """Ticks/s: 45 rpm, or the Moving Speed (0.114 rpm) / velocity-based Profile Velocity (0.229 rpm) if lower."""
+    def _profile_speed(self) -> float:
+        """Ticks/s the goal is approached at: Moving Speed (0.114 rpm) / velocity-based Profile Velocity
+        (0.229 rpm); infinite where it is 0 (no limit) or the profile is time-based."""
         if self.table.protocol == 1:
             units, rpm_per_unit = self.get("moving_speed"), mx106.SPEED_UNIT_P1_RPM
         else:
             time_based = self.get("drive_mode") & 0x04
             units, rpm_per_unit = (0 if time_based else self.get("profile_velocity")), mx106.SPEED_UNIT_P2_RPM
-        limit = mx106.ticks_per_second(units * rpm_per_unit)
-        return min(MAX_SPEED_TICKS, limit) if units else MAX_SPEED_TICKS
+        return mx106.ticks_per_second(units * rpm_per_unit) if units else math.inf
 
-    def _report(self, speed: float, now: float) -> None:
-        """Present Position, speed and Moving from the shaft; the Realtime Tick (ms, wrapping at 32,767)."""
-        position = round(self.position)
+    def _report(self, shaft: ShaftState, now: float) -> None:
+        """Present Position, speed, load or current, voltage and Moving from the shaft; the Realtime Tick (ms,
+        wrapping at 32,767)."""
+        position, speed = round(shaft.position), shaft.speed
         self.set("present_position", position)
         self.set("realtime_tick", int((now - self._started) * 1000) % 32768)
+        if self.joint is not None:
+            self.set(self._voltage_item, round(self.joint.servo.voltage * 10))  # 0.1 V units
         if self.table.protocol == 1:
             units = min(1023, round(abs(speed) / mx106.ticks_per_second(mx106.SPEED_UNIT_P1_RPM)))
             self.set("present_speed", units | (1024 if speed < 0 else 0))  # bit 10: clockwise
+            self.set("present_load", self._load_units(shaft.torque))
             self.set("moving", int(position != self.get("goal_position")))
             return
+        self.set("present_current", self._current_units(shaft.torque))
         velocity = round(speed / mx106.ticks_per_second(mx106.SPEED_UNIT_P2_RPM))
         self.set("present_velocity", velocity)
         self.set("velocity_trajectory", velocity)
@@ -380,10 +430,27 @@ class EmulatedServo:
         self.set("position_trajectory", self.get("goal_position") if stepped else position)
         self.set("moving", int(abs(velocity) > self.get("moving_threshold")))
 
+    def _load_units(self, torque: float) -> int:
+        """1.0's Present Load of a shaft torque (N·m): its share of the maximum (stall) torque, 1,023 at 100 %, bit 10
+        for clockwise. The body's actuators never exceed the stall torque (the description refuses a higher limit)."""
+        if self.joint is None:
+            return 0
+        units = round(abs(torque) / self.joint.servo.stall_torque * mx106.LOAD_FULL_SCALE_P1)
+        return units | (1024 if torque < 0 else 0)
+
+    def _current_units(self, torque: float) -> int:
+        """2.0's Present Current of a shaft torque (N·m): torque / Kt, in 3.36 mA units."""
+        if self.joint is None:
+            return 0
+        return round(torque / self.joint.servo.torque_constant / mx106.CURRENT_UNIT_P2)
+
+    @property
+    def _voltage_item(self) -> str:
+        return "present_voltage" if self.table.protocol == 1 else "present_input_voltage"
+
     def _alarms(self) -> int:
         """Present alarm conditions as error bits (the same bits in 1.0's status and 2.0's Hardware Error Status)."""
-        voltage_name = "present_voltage" if self.table.protocol == 1 else "present_input_voltage"
-        voltage = self.get(voltage_name)
+        voltage = self.get(self._voltage_item)
         bits = 0
         if not self.get("min_voltage_limit") <= voltage <= self.get("max_voltage_limit"):
             bits |= P1_VOLTAGE if self.table.protocol == 1 else P2_VOLTAGE
@@ -397,27 +464,43 @@ class EmulatedServo:
         """Where Shutdown selects a present (1.0) or latched (2.0) alarm: no output (1.0: Torque Limit 0; 2.0:
         Torque Enable 0, which only a Reboot can set again)."""
         if self.table.protocol == 1:
-            if self._alarms() & self.get("shutdown"):
-                self.set("torque_limit", 0)
-            return
-        errors = self.get("hardware_error_status") | self._alarms()
-        self.set("hardware_error_status", errors)
-        if errors & self.get("shutdown"):
-            self.set("torque_enable", 0)
+            output = "torque_limit"
+            alarm = self._alarms() & self.get("shutdown")
+        else:
+            output = "torque_enable"
+            errors = self.get("hardware_error_status") | self._alarms()
+            self.set("hardware_error_status", errors)
+            alarm = errors & self.get("shutdown")
+        if alarm and self.get(output):
+            self.set(output, 0)
+            self._drive()
 
 
 class BusEmulator:
     """A chain of emulated servos serving one pty until :meth:`stop`. ``device`` is the path to open; ``servos``
-    maps each servo's ID at start to it."""
+    maps each servo's ID at start to it. With a ``body`` the servos drive its joints (every ID must be one of its
+    servos); with a ``baud`` rate (bits/s) the bus's timing is modelled."""
 
-    def __init__(self, ids: list[int], protocol: int = 1, faults: Faults | None = None) -> None:
+    def __init__(
+        self,
+        ids: list[int],
+        protocol: int = 1,
+        faults: Faults | None = None,
+        body: Body | None = None,
+        baud: float | None = None,
+    ) -> None:
         if protocol not in TABLES:
             raise ValueError(f"protocol {protocol}: must be 1 or 2")
         self.protocol = protocol
         self.faults = faults or Faults()
         self.faults.check_ids(ids)
+        self.body = body
+        self.wire = None if baud is None else Wire(baud)
+        joints = {} if body is None else body.joints
+        if body is not None and not set(ids) <= set(joints):
+            raise HexgaitError(f"servo IDs {_id_ranges(set(ids) - set(joints))} are not joints of the body")
         self.errors = ERRORS[protocol]
-        self.servos = {i: EmulatedServo(i, TABLES[protocol]) for i in sorted(ids)}
+        self.servos = {i: EmulatedServo(i, TABLES[protocol], joints.get(i)) for i in sorted(ids)}
         self.goal_log: list[tuple[float, dict[int, int]]] = []  # every Sync Write of goal positions
         self._master, self._slave = os.openpty()
         tty.setraw(self._slave)  # bytes pass untouched: no echo, no line discipline
@@ -478,7 +561,7 @@ class BusEmulator:
             del self._buffer[:used]
             if packet is None:
                 return
-            self._handle(packet)
+            self._handle(packet, used)
 
     def _give_up_incomplete(self) -> None:
         """After a silence, an incomplete packet will not be completed: drop its first byte and look again."""
@@ -492,20 +575,26 @@ class BusEmulator:
             self._first_packet = now
         return now - self._first_packet
 
-    def _handle(self, packet: Packet) -> None:
+    def _handle(self, packet: Packet, size: int) -> None:
+        """Execute one packet of ``size`` bytes on the wire (skipped garbage included) and send the replies."""
+        if self.body is not None and self.body.failure is not None:
+            return  # the body has stopped: the bus is silent
         elapsed = self._elapsed()
         silent = self.faults.silent_after is not None and elapsed >= self.faults.silent_after
         self._raise_overloads(elapsed)
+        due = time.monotonic() if self.wire is None else _sleep_until(self.wire.carry(size, time.monotonic()))
         replies = self._corrupt(packet) if packet.corrupt else self._execute(packet)
         if silent or not replies:
             return
         if self.faults.delay:
             time.sleep(self.faults.delay)
+            due = time.monotonic()
         damaged = self.faults.corrupt_after is not None and elapsed >= self.faults.corrupt_after
-        due = time.monotonic()
         for servo, reply in replies:
             due += servo.return_delay()  # from the schedule, so that the sleeps' overshoots do not add up
-            time.sleep(max(0.0, due - time.monotonic()))
+            if self.wire is not None:
+                due = self.wire.carry(len(reply), due)
+            _sleep_until(due)
             self._status_count += 1
             if damaged or (self.faults.corrupt_every and self._status_count % self.faults.corrupt_every == 0):
                 reply = bytes(reply[:-1]) + bytes([reply[-1] ^ 0x5A])  # the checksum or CRC no longer matches

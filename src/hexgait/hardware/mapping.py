@@ -52,5 +52,14 @@ class ServoMap:
         """Joint angles (rad) of servo readings in ticks, shape (..., 24)."""
         return (np.asarray(ticks, dtype=float) - self.zero_ticks) * self.directions / TICKS_PER_RAD
 
+    def angle(self, joint: int, ticks: float) -> float:
+        """The angle (rad) of joint ``joint`` (an index into :data:`~hexgait.description.JOINTS`) at a servo reading,
+        fractional ticks too (a shaft between two counts)."""
+        return float((ticks - self.zero_ticks[joint]) * self.directions[joint] / TICKS_PER_RAD)
+
+    def reading(self, joint: int, q: float) -> float:
+        """The servo reading, in fractional ticks, of joint ``joint`` at angle ``q`` rad."""
+        return float(self.zero_ticks[joint] + self.directions[joint] * q * TICKS_PER_RAD)
+
     def joint_of(self, servo_id: int) -> str:
         return JOINTS[int(np.flatnonzero(self.ids == servo_id)[0])]

@@ -2,7 +2,8 @@
 
 :mod:`~hexgait.physics.model` builds the scene from the robot description with ``MjSpec`` (servo laws as native
 ``dcmotor`` actuators, the terrain as a plane or a heightfield); :mod:`~hexgait.physics.simulation` runs a walk and
-returns its recording; :mod:`~hexgait.physics.video` renders one.
+returns its recording; :mod:`~hexgait.physics.realtime` runs the robot against the host clock, for the bus
+emulator; :mod:`~hexgait.physics.video` renders a recording.
 """
 
 import ctypes.util
