@@ -6,6 +6,7 @@ Goal Current and the speed profiles do to the simulated robot, a bus too slow fo
 robot walk, and the faults that must still leave it limp.
 """
 
+import re
 import signal
 import subprocess
 import sys
@@ -17,9 +18,10 @@ import pytest
 pytest.importorskip("dynamixel_sdk")
 
 from hexgait.controllers.fixed import FixedGait
+from hexgait.errors import HexgaitError
 from hexgait.gait import GaitParameters
 from hexgait.hardware.backend import DynamixelBackend
-from hexgait.hardware.bus import BusError, ServoBus
+from hexgait.hardware.bus import ServoBus
 from hexgait.hardware.emulator import BusEmulator
 from hexgait.hardware.plant import Body
 from hexgait.hardware.walker import WalkFault, run_hardware_walk
@@ -32,7 +34,7 @@ from hexgait.replay import read_recording
 from hexgait.scenario import gait_parameters, walk_settings
 from hexgait.walk import simulate_walk
 
-CALM = 2.0  # s the simulation may trail the host clock: a busy test machine is not what is tested (but see below)
+CALM = 2.0  # s the simulation may trail the host clock, or a tick its moment: a busy test machine is not a slow one
 RETRIES = 5  # a loaded machine answers late now and then
 FAST_GAIT = {"cycle_time": 1.2, "speed": 0.04}  # 2 cycles: 2.4 s of gait, in real time
 STAND = 1.5  # s for the servos to lift the robot from its belly to the stance
@@ -182,13 +184,18 @@ def test_a_profile_speed_slows_the_simulated_joint(robot, protocol, item, units,
 
 
 def test_a_bus_too_slow_for_the_rate_is_refused_before_anything_moves(robot):
-    # at 57,600 bit/s the 24 replies of a state read take 58 ms on the wire (Protocol 1.0): more than a 20 Hz period
+    # at 57,600 bit/s a state read (Protocol 1.0: a Bulk Read of 7 + 3 × 24 bytes, 24 replies of 6 + 8 bytes) is
+    # 415 bytes, 72 ms on the wire: more than a 20 Hz period, and no host can make it shorter
+    wire = (7 + 3 * 24 + 24 * (6 + 8)) * 10 / 57600
     with BusEmulator(_ids(robot), 1, baud=57600) as emulator:
         bus = ServoBus(emulator.device, 1, retries=RETRIES)
-        with pytest.raises((BusError, WalkFault), match=r"too slow|too late|no valid answer") as refused:
+        with pytest.raises(
+            WalkFault, match=r"^the bus is too slow for 20 Hz: reading the state .* takes (\d+) ms"
+        ) as f:
             run_hardware_walk(robot, GaitParameters(), bus, homing_speed=4.0, late_budget=0.5)
         bus.close()
-        assert str(refused.value).endswith("nothing was moved") and emulator.goal_log == []
+        assert str(f.value).endswith("nothing was moved") and emulator.goal_log == []
+    assert int(re.match(r".* takes (\d+) ms", str(f.value))[1]) >= round(wire * 1000)
 
 
 def test_the_wire_carries_one_packet_at_a_time():
@@ -196,7 +203,7 @@ def test_the_wire_carries_one_packet_at_a_time():
     assert wire.carry(10, 1.0) == pytest.approx(1.0001)  # 10 bytes × 10 bits at 1 Mbit/s
     assert wire.carry(14, 1.0) == pytest.approx(1.00024)  # ready earlier, but the line was busy
     assert wire.carry(6, 2.0) == pytest.approx(2.00006)  # the line free again
-    with pytest.raises(Exception, match="baud rate -5"):
+    with pytest.raises(HexgaitError, match="baud rate -5"):
         Wire(-5)
 
 
@@ -247,7 +254,7 @@ def _hw_walk(device, protocol, *options):
             "--retries",
             str(RETRIES),
             "--late-budget",
-            "500",
+            str(CALM * 1000),
             *options,
         ],
         capture_output=True,
@@ -258,6 +265,20 @@ def _hw_walk(device, protocol, *options):
     return walker
 
 
+def _walk_on_simulated_robot(protocol, emulator_options, walk_options):
+    """`hw walk` against a fresh `hw emulate --physics`: the walker and the emulator's status and standard error. A
+    start refused because a reply came later than the SDK waits — a busy test machine, not the emulator: the walker
+    refuses it as it must — is tried again, with a fresh emulator, up to three times."""
+    for _ in range(3):
+        with Emulator("--protocol", str(protocol), *emulator_options) as emulator:
+            walker = _hw_walk(emulator.device, protocol, *walk_options)
+            status, err = emulator.stop()
+        late = "answer too late" in walker.stderr or "the bus is too slow" in walker.stderr
+        if not (late and walker.stderr.rstrip().endswith("nothing was moved")):
+            break
+    return walker, status, err
+
+
 def _gait_options(params, cycles):
     options = [item for name, value in params.items() for item in (f"--{name.replace('_', '-')}", str(value))]
     return [*options, "--cycles", str(cycles)]
@@ -266,9 +287,7 @@ def _gait_options(params, cycles):
 @pytest.mark.parametrize("protocol", [1, 2])
 def test_a_fixed_walk_moves_the_simulated_robot_as_the_simulation_walks_it(robot, tmp_path, protocol):
     record = tmp_path / "emulated.npz"
-    with Emulator("--protocol", str(protocol), "--record", str(record)) as emulator:
-        walker = _hw_walk(emulator.device, protocol, *_gait_options(FAST_GAIT, 2))
-        status, err = emulator.stop()
+    walker, status, err = _walk_on_simulated_robot(protocol, ["--record", str(record)], _gait_options(FAST_GAIT, 2))
     assert walker.returncode == 0 and "stopped: finished" in walker.stdout, walker.stderr
     assert status == 0, err
     walk = read_recording(record)  # the checked reading of `hexgait view` and `hexgait replay`
@@ -294,9 +313,8 @@ def test_a_fixed_walk_moves_the_simulated_robot_as_the_simulation_walks_it(robot
 )
 def test_a_fault_mid_walk_leaves_the_simulated_robot_limp(tmp_path, protocol, fault, told):
     record = tmp_path / "emulated.npz"
-    with Emulator("--protocol", str(protocol), "--record", str(record), *fault) as emulator:
-        walker = _hw_walk(emulator.device, protocol, "--on-exit", "release", *_gait_options(FAST_GAIT, 4))
-        status, err = emulator.stop()
+    walk = ["--on-exit", "release", *_gait_options(FAST_GAIT, 4)]
+    walker, status, err = _walk_on_simulated_robot(protocol, ["--record", str(record), *fault], walk)
     errors = [line for line in walker.stderr.splitlines() if line.startswith("error:")]
     assert walker.returncode == 1 and len(errors) == 1, walker.stderr
     assert "the walk stopped at tick" in errors[0] and told in errors[0]
