@@ -253,8 +253,6 @@ def _hw_walk(device, protocol, *options):
             "4",
             "--retries",
             str(RETRIES),
-            "--late-budget",
-            str(CALM * 1000),
             *options,
         ],
         capture_output=True,
@@ -287,7 +285,8 @@ def _gait_options(params, cycles):
 @pytest.mark.parametrize("protocol", [1, 2])
 def test_a_fixed_walk_moves_the_simulated_robot_as_the_simulation_walks_it(robot, tmp_path, protocol):
     record = tmp_path / "emulated.npz"
-    walker, status, err = _walk_on_simulated_robot(protocol, ["--record", str(record)], _gait_options(FAST_GAIT, 2))
+    walk = ["--late-budget", str(CALM * 1000), *_gait_options(FAST_GAIT, 2)]  # the rate is not what is tested
+    walker, status, err = _walk_on_simulated_robot(protocol, ["--record", str(record)], walk)
     assert walker.returncode == 0 and "stopped: finished" in walker.stdout, walker.stderr
     assert status == 0, err
     walk = read_recording(record)  # the checked reading of `hexgait view` and `hexgait replay`
@@ -313,7 +312,8 @@ def test_a_fixed_walk_moves_the_simulated_robot_as_the_simulation_walks_it(robot
 )
 def test_a_fault_mid_walk_leaves_the_simulated_robot_limp(tmp_path, protocol, fault, told):
     record = tmp_path / "emulated.npz"
-    walk = ["--on-exit", "release", *_gait_options(FAST_GAIT, 4)]
+    # the silent bus is given up after 5 tries of (a period + the late budget) each
+    walk = ["--on-exit", "release", "--late-budget", "500", *_gait_options(FAST_GAIT, 4)]
     walker, status, err = _walk_on_simulated_robot(protocol, ["--record", str(record), *fault], walk)
     errors = [line for line in walker.stderr.splitlines() if line.startswith("error:")]
     assert walker.returncode == 1 and len(errors) == 1, walker.stderr
