@@ -58,6 +58,7 @@ LAYERS = {
     "plots": 11,
     "envs": 11,
     "replay": 11.5,
+    "compare": 11.6,
     "viewer": 11.7,
     "studies": 12,
     "cli": 13,
@@ -135,7 +136,8 @@ def test_mujoco_is_imported_only_inside_its_fence():
     outside = [
         name
         for name, path in _modules().items()
-        if _unit(name) not in MUJOCO_FENCE and any(m == "mujoco" or m.startswith("mujoco.") for m in _imports(path))
+        if _unit(name) not in MUJOCO_FENCE
+        and any(m.split(".")[0] in ("mujoco", "mujoco_warp", "warp") for m in _imports(path))
     ]
     assert not outside
 
@@ -153,6 +155,7 @@ def test_the_hardware_the_scenario_and_the_kinematics_import_without_mujoco():
         "hexgait.metrics",
         "hexgait.recording",
         "hexgait.urdf",
+        "hexgait.compare",  # a hardware log is compared without the physics
         "hexgait.cli",  # the command line loads the physics only for a command that needs it
     ],
 )

@@ -97,7 +97,9 @@ def test_the_torques_tell_the_foot_forces_of_a_standing_robot(robot):
 
 
 def test_a_delayed_reading_is_that_many_physics_steps_old(robot):
-    settings = walk_settings({"controller": "reactive", "sensor_delay": 0.02})  # 16 steps of 1.25 ms
+    settings = walk_settings({"controller": "reactive", "sensor_delay": 0.02})
+    late = round(settings.sensor_delay / settings.physics_timestep)
+    assert late > 1
     with PhysicsSession(robot, settings) as session:
         from hexgait.controllers.registry import make_controller
 
@@ -105,7 +107,7 @@ def test_a_delayed_reading_is_that_many_physics_steps_old(robot):
         session.place(stance)
         rows, _ = session.advance(np.repeat(stance.q.reshape(1, 24), 3, axis=0), 0)
         seen = session.observe(7)
-    expected = observation(session.scene, rows[-1 - 16], 7, settings.gait.rate)
+    expected = observation(session.scene, rows[-1 - late], 7, settings.gait.rate)
     np.testing.assert_array_equal(seen.q, expected.q)
     np.testing.assert_array_equal(seen.foot_force, expected.foot_force)
 

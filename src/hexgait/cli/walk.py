@@ -18,6 +18,7 @@ from hexgait.controllers.fixed import FixedGait
 from hexgait.description import load_robot
 from hexgait.errors import HexgaitError
 from hexgait.gait import GaitParameters
+from hexgait.parameters import in_group
 from hexgait.scenario import effective_parameters, walk_settings
 
 if TYPE_CHECKING:
@@ -133,6 +134,14 @@ def run_model(args: argparse.Namespace) -> None:
     if export_format == "URDF":  # the robot alone: terrain, servo law and timestep belong to the MuJoCo scene
         from hexgait.urdf import write_urdf
 
+        given = [(p.option, getattr(args, p.name)) for p in in_group("physics") if getattr(args, p.name) is not None]
+        if given:
+            option, text = given[0]
+            raise HexgaitError(
+                f"{option} {text!r} describes the MuJoCo scene; a URDF export holds only the robot (export a .xml "
+                "for the scene)"
+            )
+
         write_urdf(robot, path)
         print(f"{path}: URDF, base_link and {len(robot.legs)} legs with foot frames, mass {robot.mass:.3f} kg")
         return
@@ -166,6 +175,12 @@ def print_metrics(result: WalkResult) -> None:
     print(
         f"  distance                 {m.distance_m * 1000:9.1f} mm  lateral {m.lateral_deviation_m * 1000:.1f} mm, "
         f"heading change {m.heading_change_deg:.2f}°, mean speed {m.mean_speed_mps * 1000:.2f} mm/s"
+    )
+    progress = "n/a (no travel commanded)" if m.progress is None else f"{m.progress:.1%}"
+    print(
+        f"  progress                 {progress:>9} of {m.commanded_distance_m * 1000:.1f} mm commanded, "
+        f"heading error {m.heading_error_deg:.2f}°, roll range {m.roll_range_deg:.2f}°, "
+        f"pitch range {m.pitch_range_deg:.2f}°"
     )
     print(
         f"  peak torque              {m.peak_torque_nm:9.3f} N·m saturated {m.torque_saturation_fraction:.1%} "

@@ -38,14 +38,12 @@ from hexgait.physics.sensing import recording
 from hexgait.physics.sensor_model import SensorModel
 from hexgait.recording import Recording
 from hexgait.run_statistics import RunStatistics
-from hexgait.settings import WalkSettings
+from hexgait.settings import BYTES_PER_STEP, SECONDS_PER_STEP, WalkSettings
 from hexgait.terrain import Terrain
 
 _CLEARANCE = 0.002  # m between the feet and the ground at the start
 _MAX_SPEED = 1000.0  # rad/s or m/s: no servo or fall gets near; only a numerical blow-up does
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
-_BYTES_PER_STEP = 4096  # recorded sensors, qpos and targets of one physics step, and their copies (an estimate)
-_SECONDS_PER_STEP = 50e-6  # wall time of one physics step on one core (measured: 46–49 µs)
 
 
 class DivergenceError(HexgaitError):
@@ -153,9 +151,9 @@ def simulate(
         raise HexgaitError(f"warm-up cycles {settings.warmup_cycles}: must be a whole number >= 0")
     total_steps = (settle_ticks + gait_ticks) * steps
     budget.check(
-        f"a walk of {settle_ticks + gait_ticks:,} control ticks ({total_steps:,} physics steps)",
-        memory=total_steps * _BYTES_PER_STEP,
-        seconds=total_steps * _SECONDS_PER_STEP,
+        f"a walk of {settings.describe_length()}",
+        memory=total_steps * BYTES_PER_STEP,
+        seconds=total_steps * SECONDS_PER_STEP,
     )
     stance = controller.stance()
     plan = controller.plan(gait_ticks) if isinstance(controller, OpenLoopController) else None
@@ -249,7 +247,13 @@ def place_standing(scene: Scene, data: mujoco.MjData, stance: Command, heading: 
     """Put the robot in ``stance``, the feet just above the ground, the body level on the terrain's mean surface."""
     terrain = scene.terrain
     rotation = start_orientation(terrain, heading)
-    if terrain.heights is None:
+    if terrain.boxes is not None:
+        # Lift the body until every home foot's ball is above the highest box within its radius.
+        feet = (rotation @ stance.feet_body.T).T
+        radius = max(leg.foot_radius for leg in scene.robot.legs)
+        ground = float(np.max(terrain.highest_box_near(feet[:, 0], feet[:, 1], radius)))
+        position = np.array([0.0, 0.0, ground - float(np.min(feet[:, 2])) + _CLEARANCE])
+    elif terrain.heights is None:
         lowest = -float(np.min(stance.feet_body[:, 2]))  # the body above its lowest foot
         position = terrain.normal * (lowest + _CLEARANCE)
     else:

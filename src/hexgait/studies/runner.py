@@ -1,10 +1,12 @@
-"""Running a sweep: every point one walk, on a local process pool or a Ray cluster, into a results store.
+"""Running a sweep: every point one walk, on a local process pool, a Ray cluster or MuJoCo Warp's batched worlds (a
+GPU), into a results store.
 
 A point that raises fails its own row (``status = failed``, the message in ``error``), never the sweep. Points
 already in the store, computed by the same code (:func:`~hexgait.fingerprint.source_fingerprint`), are skipped, so
 a sweep that was stopped — even by SIGKILL — resumes where it stopped; rows computed by other code are stale and
 are run again. The results are the same whatever the backend and the number of workers: each point is a
-deterministic simulation, and only the wall-time columns differ.
+deterministic simulation, and only the wall-time columns differ — except on the warp backend, whose single
+precision moves the metrics by about 1e-3 of their value (docs/warp.md).
 """
 
 from __future__ import annotations
@@ -29,18 +31,20 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
-from hexgait import __version__
+from hexgait import __version__, budget
 from hexgait.description import load_robot, robot_file
 from hexgait.errors import HexgaitError, UnknownNameError
 from hexgait.fingerprint import source_fingerprint
 from hexgait.scenario import effective_parameters, walk_settings
+from hexgait.settings import SECONDS_PER_STEP, check_walk_budget
 from hexgait.studies.progress import Progress
 from hexgait.studies.store import ResultsStore
 
-BACKENDS = ("local", "ray")
+BACKENDS = ("local", "ray", "warp")
 _WORKER_RETRIES = 2  # times a point is resubmitted after the process running it died
 _CONNECT_TIMEOUT = 10.0  # s to reach a Ray cluster's address
 _BATCH_PER_WORKER = 4  # points per thread in one batch: large enough to keep the cores busy, small for progress
+_WARP_WORLDS = 256  # points in one MuJoCo Warp batch: their recordings are held in memory together
 _PR_SET_PDEATHSIG = 1  # Linux prctl option: the signal a process gets when its parent dies
 
 
@@ -59,12 +63,20 @@ def make_points(scenarios: Sequence[dict[str, Any]], robot: str | Path | None = 
     robot_path = str(robot_file(robot))
     robot_text = Path(robot_path).read_text(encoding="utf-8")
     robot_hash = hashlib.sha256(robot_text.encode()).hexdigest()
-    points = []
+    points, steps = [], 0
     for params in scenarios:
         effective = effective_parameters(params)  # refuses unknown parameters and bad values up front
+        settings = walk_settings(params)
+        check_walk_budget(settings, f"point ({_shown(params)}): a walk")  # refused now, not as a failed row
+        steps += settings.physics_steps
         identity = json.dumps({"params": effective, "robot": robot_hash}, sort_keys=True)
         points.append(Point(hashlib.sha256(identity.encode()).hexdigest()[:32], dict(params), robot_path))
+    budget.check(f"{len(points):,} points of {steps:,} physics steps in all", seconds=steps * SECONDS_PER_STEP)
     return points
+
+
+def _shown(params: dict[str, Any]) -> str:
+    return ", ".join(f"{name} = {value}" for name, value in params.items()) or "the defaults"
 
 
 def run_point(point: Point) -> dict[str, Any]:
@@ -95,8 +107,8 @@ def _robot(path: str) -> Any:
 
 @dataclass(frozen=True)
 class Execution:
-    """Where and how points run: ``local`` or ``ray``, how many workers (None: every core), a Ray cluster's
-    address (None: a local Ray), and whether to show progress."""
+    """Where and how points run: ``local``, ``ray`` or ``warp``, how many workers (None: every core), a Ray
+    cluster's address (None: a local Ray), and whether to show progress."""
 
     backend: str = "local"
     workers: int | None = None
@@ -152,17 +164,17 @@ def run_sweep(
     check_execution(execution)
     workers = execution.workers or os.cpu_count() or 1
     unique = list({p.key: p for p in points}.values())
-    fingerprint = source_fingerprint()
+    accepted = _accepted_fingerprints(execution.backend)
     stored = store.fingerprints()
-    current = {key for key, f in store.fingerprints("ok").items() if f == fingerprint}
+    current = {key for key, f in store.fingerprints("ok").items() if f in accepted}
     if not retry_failed:
-        current |= {key for key, f in store.fingerprints("failed").items() if f == fingerprint}
+        current |= {key for key, f in store.fingerprints("failed").items() if f in accepted}
     todo = [p for p in unique if p.key not in current]
-    stale = sum(p.key in stored and stored[p.key] != fingerprint for p in todo)
+    stale = sum(p.key in stored and stored[p.key] not in accepted for p in todo)
     started = time.perf_counter()
     meter = Progress(len(todo), label, enabled=execution.progress)
     failed, simulated = 0, 0.0
-    run = _run_ray if execution.backend == "ray" else _run_local
+    run = {"local": _run_local, "ray": _run_ray, "warp": _run_warp}[execution.backend]
     for row in run(todo, workers, execution.address):
         store.write(row)
         failed += row["status"] == "failed"
@@ -172,6 +184,15 @@ def run_sweep(
     return SweepSummary(
         len(unique), len(unique) - len(todo), len(todo), failed, stale, time.perf_counter() - started, simulated
     )
+
+
+def _accepted_fingerprints(backend: str) -> set[str]:
+    """The code whose rows a sweep on ``backend`` reuses: this code on C MuJoCo; a Warp sweep also its own rows."""
+    if backend != "warp":
+        return {source_fingerprint()}
+    from hexgait.physics.warp import computed_by
+
+    return {source_fingerprint(), computed_by()}
 
 
 def _run_local(points: Sequence[Point], workers: int, address: str | None) -> Iterator[dict[str, Any]]:
@@ -186,11 +207,11 @@ def _run_local(points: Sequence[Point], workers: int, address: str | None) -> It
     yield from _run_pool(alone, workers)
 
 
-def _batches(points: Sequence[Point], workers: int) -> tuple[list[list[Point]], list[Point]]:
-    """Points in batches of one :class:`~hexgait.physics.batch.BatchKey` (each at most :data:`_BATCH_PER_WORKER`
-    points a worker), and the points that run alone: with a fixed gait of their own, or a settings error (which
-    their row reports)."""
-    if workers < 2 or len(points) < 2:
+def _batches(points: Sequence[Point], workers: int, size: int | None = None) -> tuple[list[list[Point]], list[Point]]:
+    """Points in batches of one :class:`~hexgait.physics.batch.BatchKey` (each at most ``size`` points; None:
+    :data:`_BATCH_PER_WORKER` a worker, and no batches for one worker), and the points that run alone: with a fixed
+    gait of their own, or a settings error (which their row reports)."""
+    if len(points) < 2 or (size is None and workers < 2):
         return [], list(points)
     from hexgait.physics.batch import batch_key
 
@@ -207,7 +228,7 @@ def _batches(points: Sequence[Point], workers: int) -> tuple[list[list[Point]], 
             alone.append(point)
             continue
         groups.setdefault(key, []).append(point)
-    size = _BATCH_PER_WORKER * workers
+    size = size or _BATCH_PER_WORKER * workers
     batches: list[list[Point]] = []
     for group in groups.values():
         if len(group) < 2:
@@ -217,22 +238,29 @@ def _batches(points: Sequence[Point], workers: int) -> tuple[list[list[Point]], 
     return batches, alone
 
 
-def run_batch(points: Sequence[Point], threads: int) -> Iterator[dict[str, Any]]:
-    """Simulate points that share a model together (:func:`~hexgait.physics.batch.simulate_batch`) and return
-    their rows, each as :func:`run_point` would give it."""
+def run_batch(points: Sequence[Point], threads: int, on_warp: bool = False) -> Iterator[dict[str, Any]]:
+    """Simulate points that share a model together — on ``threads`` threads of C MuJoCo
+    (:func:`~hexgait.physics.batch.simulate_batch`), or ``on_warp`` as the worlds of one MuJoCo Warp model on its
+    default device (:func:`~hexgait.physics.warp.simulate_worlds`) — and return their rows, each as
+    :func:`run_point` would give it."""
     from hexgait.metrics import compute_metrics
     from hexgait.physics.batch import simulate_batch
 
     started = time.perf_counter()
     robot = _robot(points[0].robot)
     settings = [walk_settings(p.params) for p in points]
-    simulations = simulate_batch(robot, settings, threads)
+    if on_warp:
+        from hexgait.physics.warp import computed_by, simulate_worlds
+
+        simulations, fingerprint = simulate_worlds(robot, settings), computed_by()
+    else:
+        simulations, fingerprint = simulate_batch(robot, settings, threads), source_fingerprint()
     share = (time.perf_counter() - started) / len(points)
     for point, walk, simulation in zip(points, settings, simulations, strict=True):
         row: dict[str, Any] = {
             "key": point.key,
             "hexgait_version": __version__,
-            "source_fingerprint": source_fingerprint(),
+            "source_fingerprint": fingerprint,
             "robot": robot.name,
             **effective_parameters(point.params),
         }
@@ -341,6 +369,25 @@ def _worker_died(point: Point) -> dict[str, Any]:
         ),
         "point_wall_time_s": None,
     }
+
+
+def _run_warp(points: Sequence[Point], workers: int, address: str | None) -> Iterator[dict[str, Any]]:
+    """Walks that share a model and a length run as the worlds of one MuJoCo Warp model (:data:`_WARP_WORLDS` at
+    most at a time) on its default device, a GPU when there is one; the others as on the local backend. A batch
+    MuJoCo Warp cannot simulate faithfully (a heightfield) refuses the sweep before anything runs."""
+    try:
+        from hexgait.physics.warp import check_walk
+    except ModuleNotFoundError as exc:
+        if exc.name not in ("warp", "mujoco_warp"):
+            raise
+        raise HexgaitError("the warp backend needs MuJoCo Warp: pip install 'hexgait[gpu]'") from None
+    batches, alone = _batches(points, workers, _WARP_WORLDS)
+    for batch in batches:
+        check_walk(walk_settings(batch[0].params))
+    with _stdout_to_stderr():  # Warp prints what it compiles to standard output; that is for --json alone
+        for batch in batches:
+            yield from run_batch(batch, workers, on_warp=True)
+    yield from _run_local(alone, workers, None)
 
 
 def _run_ray(points: Sequence[Point], workers: int, address: str | None) -> Iterator[dict[str, Any]]:
