@@ -107,8 +107,22 @@ def test_the_mapping_round_trips_and_honours_directions(robot):
     servos = ServoMap.from_robot(robot)
     q = np.linspace(-1.0, 1.0, 24)
     np.testing.assert_allclose(servos.to_angles(servos.to_ticks(q)), q, atol=np.pi / 4096)
-    flipped = ServoMap(servos.ids, -servos.directions, servos.zero_ticks, servos.tick_limits)
+    flipped = dataclasses.replace(servos, directions=-servos.directions)
     np.testing.assert_array_equal(flipped.to_ticks(q) - 2048, -(servos.to_ticks(q) - 2048))
+
+
+@pytest.mark.parametrize("past", ["above", "below", "nan", "inf"])
+def test_a_target_outside_its_joint_limits_or_not_a_number_is_refused_not_clamped(robot, past):
+    servos = ServoMap.from_robot(robot)
+    stance = GaitGenerator(robot, GaitParameters()).standing_stance().q.reshape(24)
+    np.testing.assert_array_equal(servos.targets(stance), servos.to_ticks(stance))
+    joint = 5  # LM femur
+    low, high = servos.joint_limits[joint]
+    q = stance.copy()
+    q[joint] = {"above": high + 0.01, "below": low - 0.01, "nan": np.nan, "inf": np.inf}[past]
+    servos.to_ticks(np.nan_to_num(q, posinf=high + 0.01))  # within the servo's tick limits: the joint's refuse it
+    with pytest.raises(TargetRefused, match=r"^joint LM_femur \(servo 6\): target .* outside its joint limits"):
+        servos.targets(q)
 
 
 # --- the bus against the firmware's rules ---------------------------------------------------------------------------

@@ -51,6 +51,11 @@ class DynamixelBackend:
         """The goal ticks of joint angles (..., 24) rad; any outside the servos' tick limits is refused."""
         return self.servos.to_ticks(q)
 
+    def target_ticks(self, q: np.ndarray) -> np.ndarray:
+        """The goal ticks of a controller's targets (24,) rad, each refused unless within its joint's and its
+        servo's limits (:meth:`~hexgait.hardware.mapping.ServoMap.targets`)."""
+        return self.servos.targets(q)
+
     def find(self) -> np.ndarray:
         """Ping every servo and read where it is: the joint angles (24,) rad. Missing servos are refused, listing
         those found and those expected."""

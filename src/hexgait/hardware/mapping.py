@@ -1,5 +1,6 @@
 """Joint angles ↔ servo ticks, from the robot description: ticks = zero + direction · q · 4096 / 2π
-(:data:`hexgait.mx106.TICKS_PER_RAD`)."""
+(:data:`hexgait.mx106.TICKS_PER_RAD`); and the check every target passes before it is sent: a finite angle within its
+joint's limits, a tick within its servo's."""
 
 from __future__ import annotations
 
@@ -18,12 +19,14 @@ class TargetRefused(HexgaitError):  # noqa: N818 - it is a refusal, not a failur
 
 @dataclass(frozen=True, eq=False)
 class ServoMap:
-    """The 24 joints' servos, in :data:`hexgait.description.JOINTS` order: IDs, directions, zero ticks, tick limits."""
+    """The 24 joints' servos, in :data:`hexgait.description.JOINTS` order: IDs, directions, zero ticks, tick limits
+    (24, 2), and the joints' own limits (24, 2) rad."""
 
     ids: np.ndarray
     directions: np.ndarray
     zero_ticks: np.ndarray
     tick_limits: np.ndarray
+    joint_limits: np.ndarray
 
     @classmethod
     def from_robot(cls, robot: RobotDescription) -> ServoMap:
@@ -32,7 +35,23 @@ class ServoMap:
             directions=np.array([d for leg in robot.legs for d in leg.directions]),
             zero_ticks=np.array([z for leg in robot.legs for z in leg.zero_ticks]),
             tick_limits=np.array([t for leg in robot.legs for t in leg.tick_limits]),
+            joint_limits=robot.joint_limits().reshape(24, 2),
         )
+
+    def targets(self, q: np.ndarray) -> np.ndarray:
+        """Goal ticks for one tick's joint targets (24,) rad, checked first: a target that is not a finite angle
+        within its joint's limits (the description's ``joint_limits_deg``) is refused, never clamped, and so is one
+        outside its servo's tick limits (:meth:`to_ticks`)."""
+        q = np.asarray(q, dtype=float)
+        low, high = self.joint_limits[:, 0], self.joint_limits[:, 1]
+        outside = ~(np.isfinite(q) & (q >= low) & (q <= high))
+        if np.any(outside):
+            joint = int(np.argmax(outside))
+            raise TargetRefused(
+                f"joint {JOINTS[joint]} (servo {self.ids[joint]}): target {q[joint]:.4f} rad is outside its joint "
+                f"limits [{low[joint]:.4f}, {high[joint]:.4f}] rad; it was not sent"
+            )
+        return self.to_ticks(q)
 
     def to_ticks(self, q: np.ndarray) -> np.ndarray:
         """Goal ticks for joint angles of shape (..., 24) rad; any outside its tick limits is refused."""
