@@ -529,6 +529,18 @@ CASES = [
     case("hw-walk-on-exit-unknown", f"{HW_WALK} --on-exit explode", mentions="explode"),
     case("hw-walk-cycles-zero", f"{HW_WALK} --cycles 0", mentions="cycles"),
     case("hw-walk-body-height-out-of-reach", f"{HW_WALK} --body-height 0.5", mentions="reach"),
+    case("hw-walk-controller-unknown", f"{HW_WALK} --controller psychic", mentions="psychic"),
+    case("hw-walk-sensing-ideal", f"{HW_WALK} --controller reactive --sensing ideal", mentions="--sensing"),
+    case("hw-walk-sensor-delay", f"{HW_WALK} --controller reactive --sensor-delay 0.02", mentions="--sensor-delay"),
+    case("hw-walk-sensor-noise", f"{HW_WALK} --sensor-noise 1", mentions="--sensor-noise"),
+    case("hw-walk-reactive-disable-fixed", f"{HW_WALK} --reactive-disable posture", mentions="--reactive-disable"),
+    case(
+        "hw-walk-reactive-disable-unknown",
+        f"{HW_WALK} --controller reactive --reactive-disable wings",
+        mentions="wings",
+    ),
+    case("hw-walk-reactive-read-every-2", f"{HW_WALK} --controller reactive --read-every 2", mentions="read every"),
+    case("hw-walk-reactive-rate-too-high", f"{HW_WALK} --controller reactive --rate 200", mentions="200"),
     case(
         "hw-walk-robot-bad",
         f"{HW_WALK} --robot bad.toml",

@@ -6,6 +6,7 @@ Goal Current and the speed profiles do to the simulated robot, a bus too slow fo
 robot walk, and the faults that must still leave it limp.
 """
 
+import json
 import re
 import signal
 import subprocess
@@ -18,6 +19,7 @@ import pytest
 pytest.importorskip("dynamixel_sdk")
 
 from hexgait.controllers.fixed import FixedGait
+from hexgait.controllers.reflexes import EVENTS
 from hexgait.errors import HexgaitError
 from hexgait.gait import GaitParameters
 from hexgait.hardware.backend import DynamixelBackend
@@ -263,13 +265,15 @@ def _hw_walk(device, protocol, *options):
     return walker
 
 
-def _walk_on_simulated_robot(protocol, emulator_options, walk_options):
+def _walk_on_simulated_robot(protocol, emulator_options, walk_options, linger=0.0):
     """`hw walk` against a fresh `hw emulate --physics`: the walker and the emulator's status and standard error. A
     start refused because a reply came later than the SDK waits — a busy test machine, not the emulator: the walker
-    refuses it as it must — is tried again, with a fresh emulator, up to three times."""
+    refuses it as it must — is tried again, with a fresh emulator, up to three times. The emulator runs ``linger`` s
+    after the walker's end (a released robot takes a moment to fall)."""
     for _ in range(3):
         with Emulator("--protocol", str(protocol), *emulator_options) as emulator:
             walker = _hw_walk(emulator.device, protocol, *walk_options)
+            time.sleep(linger)
             status, err = emulator.stop()
         late = "answer too late" in walker.stderr or "the bus is too slow" in walker.stderr
         if not (late and walker.stderr.rstrip().endswith("nothing was moved")):
@@ -302,19 +306,46 @@ def test_a_fixed_walk_moves_the_simulated_robot_as_the_simulation_walks_it(robot
     assert distance == pytest.approx(simulated.distance_m, abs=slip)
 
 
+@pytest.mark.parametrize("protocol", [1, 2])
+def test_a_reactive_walk_senses_the_simulated_robot_over_the_bus_and_reports_its_reflexes(robot, tmp_path, protocol):
+    emulated, log = tmp_path / "emulated.npz", tmp_path / "log.npz"
+    walk = ["--controller", "reactive", "--late-budget", str(CALM * 1000), "--json", "--record", str(log)]
+    walker, status, err = _walk_on_simulated_robot(
+        protocol, ["--record", str(emulated)], [*walk, *_gait_options(FAST_GAIT, 1)]
+    )
+    assert walker.returncode == 0, walker.stderr
+    assert status == 0, err
+    result = json.loads(walker.stdout)
+    assert result["stop_reason"] == "finished" and result["controller"] == "reactive"
+    reflexes = {name.removeprefix("reflex_"): count for name, count in result.items() if name.startswith("reflex_")}
+    assert sorted(reflexes) == sorted(EVENTS)
+    sent, meta = load_recording(log)
+    assert meta["reflexes"] == reflexes and meta["settings"]["controller"] == "reactive"
+    assert len(sent.t) == round(FAST_GAIT["cycle_time"] * sent.rate) and not np.isnan(sent.q).any()  # read every tick
+    body, body_meta = load_recording(emulated)
+    assert set(body_meta["emulator"]["torque_enable"].values()) == {1}  # --on-exit hold
+    metrics = compute_metrics(body, robot, gait_parameters(FAST_GAIT))
+    # it walked the simulated robot forward, and it stands at the end: its belly, down at the start, is up
+    assert metrics.distance_m > 0.25 * FAST_GAIT["speed"] * FAST_GAIT["cycle_time"]
+    assert body.body_ground_contacts.max() > 0 and body.body_ground_contacts[-1] == 0
+
+
 @pytest.mark.parametrize(
-    ("protocol", "fault", "told"),
+    ("protocol", "controller", "fault", "told"),
     [
-        (1, ("--silent-after", "3"), "the release (torque off) was sent but cannot be verified"),
-        (2, ("--overload", "3@3"), "servos released (torque off, verified on all 24)"),
+        (1, "fixed", ("--silent-after", "3"), "the release (torque off) was sent but cannot be verified"),
+        (2, "fixed", ("--overload", "3@3"), "servos released (torque off, verified on all 24)"),
+        (2, "reactive", ("--silent-after", "4"), "the release (torque off) was sent but cannot be verified"),
+        (1, "reactive", ("--overload", "3@4"), "servos released (torque off, verified on all 24)"),
     ],
-    ids=["silence", "overload"],
+    ids=["silence", "overload", "reactive-silence", "reactive-overload"],
 )
-def test_a_fault_mid_walk_leaves_the_simulated_robot_limp(tmp_path, protocol, fault, told):
+def test_a_fault_mid_walk_leaves_the_simulated_robot_limp(tmp_path, protocol, controller, fault, told):
     record = tmp_path / "emulated.npz"
-    # the silent bus is given up after 5 tries of (a period + the late budget) each
-    walk = ["--on-exit", "release", "--late-budget", "500", *_gait_options(FAST_GAIT, 4)]
-    walker, status, err = _walk_on_simulated_robot(protocol, ["--record", str(record), *fault], walk)
+    # the silent bus is given up after 5 tries of (a period + the late budget) each; the reactive controller's robot
+    # stands a second still before its gait, so its faults come a second later
+    walk = ["--controller", controller, "--on-exit", "release", "--late-budget", "500", *_gait_options(FAST_GAIT, 4)]
+    walker, status, err = _walk_on_simulated_robot(protocol, ["--record", str(record), *fault], walk, linger=1.0)
     errors = [line for line in walker.stderr.splitlines() if line.startswith("error:")]
     assert walker.returncode == 1 and len(errors) == 1, walker.stderr
     assert "the walk stopped at tick" in errors[0] and told in errors[0]

@@ -16,9 +16,12 @@ import pytest
 
 pytest.importorskip("dynamixel_sdk")
 
+from hexgait.controllers.base import Command, Controller
+from hexgait.controllers.fixed import FixedGait
 from hexgait.gait import GaitParameters
 from hexgait.hardware.bus import ServoBus
 from hexgait.hardware.emulator import BusEmulator, Faults
+from hexgait.hardware.mapping import ServoMap
 from hexgait.hardware.walker import DeadlineMissed, WalkFault, run_hardware_walk
 
 FAST_HOMING = 4.0  # rad/s: the emulated legs need not be spared
@@ -182,6 +185,45 @@ def test_a_bug_of_ours_during_the_walk_is_a_fault_with_the_servos_left_safe(robo
         assert isinstance(fault.value.__cause__, ZeroDivisionError)
         assert str(fault.value).endswith(_told("release", verified=True))
         assert set(_torque(emulator.device, 1, _ids(robot)).values()) == {0}
+
+
+class _Overreaching(Controller):
+    """A closed-loop controller that walks the fixed gait, then at ``tick`` asks for a joint past its limit."""
+
+    def __init__(self, robot, gait, tick):
+        self.fixed, self.gait, self.tick = FixedGait(robot, gait), gait, tick
+        self.past = robot.joint_limits()[0, 1, 1] + 0.05  # LF femur, above its upper limit
+
+    def stance(self):
+        return self.fixed.stance()
+
+    def reset(self):
+        self.fixed.reset()
+
+    def step(self, observation):
+        command = self.fixed.step(observation)
+        if observation.tick != self.tick:
+            return command
+        q = command.q.copy()
+        q[0, 1] = self.past
+        return Command(q, command.contact, command.feet_body)
+
+
+@pytest.mark.parametrize(("protocol", "on_exit"), [(1, "release"), (2, "hold")])
+def test_a_closed_loop_target_past_a_joint_limit_stops_the_walk_safely_unsent(robot, protocol, on_exit):
+    gait = GaitParameters()
+    with BusEmulator(_ids(robot), protocol) as emulator:
+        with pytest.raises(
+            WalkFault,
+            match=r"^joint LF_femur \(servo 2\): target .* outside its joint limits .*; it was not sent; "
+            r"the walk stopped at tick 5 of 120",
+        ) as fault:
+            _walk(robot, emulator, on_exit, gait, controller=_Overreaching(robot, gait, tick=5))
+        assert str(fault.value).endswith(_told(on_exit, verified=True))
+        assert len(fault.value.log.t) == 5  # ticks 0 to 4 were sent, not the fifth
+        past = ServoMap.from_robot(robot).reading(1, robot.joint_limits()[0, 1, 1])
+        assert all(goals[2] < past for _t, goals in emulator.goal_log)  # no goal beyond the limit reached the bus
+        assert set(_torque(emulator.device, protocol, _ids(robot)).values()) == {_wanted(on_exit)}
 
 
 @pytest.mark.parametrize("protocol", [1, 2])

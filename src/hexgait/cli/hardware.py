@@ -20,10 +20,14 @@ from hexgait.errors import FaultError, HexgaitError
 from hexgait.scenario import effective_parameters, gait_parameters
 
 if TYPE_CHECKING:
+    from hexgait.controllers.base import Controller
+    from hexgait.gait import GaitParameters
     from hexgait.hardware.emulator import Faults
     from hexgait.physics.realtime import RealTimeRobot
 
 _MAX_ID = 252  # the largest Dynamixel ID (253 is reserved, 254 broadcast)
+# What `hexgait walk` may choose of a controller's senses; on the bus the servos' readings are all there is.
+_SIMULATED_SENSING = ("--sensing", "--sensor-delay", "--sensor-noise", "--sensor-seed")
 _BODY_PARAMETERS = ("terrain", "grid_spacing", "heading_deg", "friction", "servo", "timestep")  # of --physics
 _BODY_DEFAULTS = {"servo": "mx106"}  # the emulated servos' own law
 _MAX_LAG_MS = "250"  # the simulation may trail the host clock by this much before it stops
@@ -57,6 +61,7 @@ def register(commands: argparse._SubParsersAction) -> None:
         help="stop when a tick leaves more than MS after its moment (default: half a control period, 25 ms at 20 Hz)",
     )
     walk.add_argument("--record", metavar="FILE.npz", help="save what was sent and read, even after a fault")
+    _add_controller_options(walk)
     add_gait_options(walk)
     add_robot_option(walk)
     add_json_option(walk)
@@ -107,6 +112,47 @@ def _add_bus_options(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--retries", default="3", metavar="N", help="tries of every exchange (default 3)")
 
 
+def _add_controller_options(parser: argparse.ArgumentParser) -> None:
+    from hexgait.controllers.reflexes import PIECES
+    from hexgait.controllers.registry import CONTROLLERS
+
+    group = parser.add_argument_group("controller")
+    group.add_argument(
+        "--controller",
+        default="fixed",
+        choices=tuple(CONTROLLERS),
+        help="fixed: the paper's gait, planned and checked before anything moves; reactive: stepped every tick from "
+        "the servos' state, foot contact estimated from their load or current (default fixed)",
+    )
+    group.add_argument(
+        "--reactive-disable",
+        default="",
+        metavar="PIECES",
+        help=f"pieces of the reactive controller switched off, comma-separated: {', '.join(PIECES)} (default none)",
+    )
+    for option in _SIMULATED_SENSING:
+        group.add_argument(option, action=_NotOnTheBus, help=argparse.SUPPRESS)
+
+
+class _NotOnTheBus(argparse.Action):
+    """A sensing option of the simulation, which the bus cannot honour: refused in one line."""
+
+    def __call__(
+        self, parser: argparse.ArgumentParser, namespace: argparse.Namespace, values: Any, option: str | None = None
+    ) -> None:
+        parser.error(
+            f"{option}: on the servo bus a controller gets what the servos report, a tick old — foot forces estimated "
+            "from their load or current (the robot has no foot sensors, no IMU), nothing to choose"
+        )
+
+
+def _controller(args: argparse.Namespace, robot: RobotDescription, gait: GaitParameters) -> Controller:
+    from hexgait.controllers.reflexes import parse_disabled
+    from hexgait.controllers.registry import make_controller
+
+    return make_controller(args.controller, robot, gait, parse_disabled(args.reactive_disable))
+
+
 def _whole(text: str, what: str, low: int = 0) -> int:
     value = number(text, what)
     if value != int(value) or value < low:
@@ -129,6 +175,7 @@ def run_hw_walk(args: argparse.Namespace) -> None:
         log = _walk(args, stop)
         _record(args, log)
         rate = (len(log.t) - 1) / (log.t[-1] - log.t[0]) if len(log.t) > 1 else 0.0
+        reflexes = {f"reflex_{name}": count for name, count in log.events.items()}
         if args.json:
             emit_json(
                 {
@@ -136,9 +183,13 @@ def run_hw_walk(args: argparse.Namespace) -> None:
                     "tick_rate_hz": rate,
                     "stop_reason": log.stop_reason,
                     "safe_state": log.safe_state,
+                    "controller": args.controller,
+                    **reflexes,
                 }
             )
             return
+        if reflexes:
+            print("reflexes: " + ", ".join(f"{name} {count}" for name, count in log.events.items()))
         print(f"{len(log.t)} ticks sent at {rate:.2f} Hz; stopped: {log.stop_reason}; {log.safe_state}")
 
 
@@ -151,12 +202,26 @@ def _walk(args: argparse.Namespace, stop: Any) -> Any:
     walk_cycles, read_every = cycles(args), _whole(args.read_every, "read every", 1)
     homing_speed = number(args.homing_speed, "homing speed")
     late_budget = None if args.late_budget is None else number(args.late_budget, "late budget") / 1000.0
-    plan = check_walk(robot, gait, walk_cycles, read_every, args.on_exit, homing_speed, late_budget)  # before the port
+    controller = _controller(args, robot, gait)
+    plan = check_walk(  # before the port is opened
+        robot, gait, walk_cycles, read_every, args.on_exit, homing_speed, late_budget, controller
+    )
     bus = _bus(args)
     say = None if args.json else (lambda line: print(line, flush=True))
     try:
         return run_hardware_walk(
-            robot, gait, bus, walk_cycles, read_every, args.on_exit, homing_speed, say, stop, late_budget, plan=plan
+            robot,
+            gait,
+            bus,
+            walk_cycles,
+            read_every,
+            args.on_exit,
+            homing_speed,
+            say,
+            stop,
+            late_budget,
+            controller,
+            plan,
         )
     except WalkFault as fault:
         raise FaultError(f"{fault}{_record(args, fault.log)}") from None
@@ -176,7 +241,8 @@ def _record(args: argparse.Namespace, log: Any) -> str:
         "protocol": args.protocol,
         "stop_reason": log.stop_reason,
         "safe_state": log.safe_state,
-        "settings": gait_options(args),
+        "settings": {**gait_options(args), "controller": args.controller, "reactive_disable": args.reactive_disable},
+        "reflexes": log.events,
     }
     try:
         save_recording(log.recording(), path, load_robot(args.robot), meta)

@@ -6,9 +6,11 @@ whatever happens (docs/hardware.md).
    all); from then on a signal at any moment is a clean stop.
 2. An open-loop controller (the fixed gait) plans every tick first — the gait refuses unreachable targets and
    joint-limit violations, the servo map refuses ticks outside the servos' limits — so nothing moves unless the whole
-   walk can be sent. A closed-loop controller is stepped every tick from an observation of the servos' state (joint
-   angles, speeds and torques estimated from their load or current; no foot sensors, no IMU), and each tick's
-   targets are checked the same way before they are sent.
+   walk can be sent. A closed-loop controller is stepped every tick from an observation of the servos' state, read
+   in one Bulk Read (1.0) or Sync Read (2.0) at the tick's moment (joint angles, speeds, and torques estimated from
+   their load or current; no foot sensors, no IMU), and the targets it gives are checked and sent at once: a
+   target that is not finite, outside its joint's limits or outside its servo's tick limits is a fault that stops
+   the walk safely (6.), never clamped.
 3. Start-up checks, before anything moves. Refused as mistakes of the set-up (:class:`~hexgait.errors.HexgaitError`,
    exit status 2): a missing servo (listing the IDs found and those expected), a servo at Status Return Level 0, in
    a mode that ignores Goal Position, or with firmware position limits narrower than the description's
@@ -16,9 +18,10 @@ whatever happens (docs/hardware.md).
    or late replies, a bus too slow for the control rate (the fastest of three state reads longer than a period), an
    alarm (overload, overheating, input voltage) already raised. Return Delay Time is set to 0 where it is not.
 4. The legs move slowly (``homing_speed``) in a straight line in joint space from wherever they are to the standing
-   stance, then the gait runs: one Sync Write of all 24 goal positions per tick, tick k at k / rate on an absolute
-   schedule; the state (position, speed, load) and the alarms its status packets carry read back every
-   ``read_every`` ticks.
+   stance (where a closed-loop controller's robot then stands still for :data:`SETTLE_TIME`, as in the simulation,
+   since it senses from the first tick), then the gait runs: one Sync Write of all 24 goal positions per tick, tick k
+   at k / rate on an absolute schedule; the state (position, speed, load) and the alarms its status packets carry
+   read back every ``read_every`` ticks (an open-loop controller's after the goals, a closed-loop one's before).
 5. The deadline: a tick that cannot leave within half a period of its moment (25 ms at 20 Hz) stops the walk, with
    the measured period. The schedule being absolute, the same rule bounds a rolling overrun: a loop x % slower than
    its rate is 50 % late after 50 / x ticks (10 %: 5 ticks, 0.25 s at 20 Hz).
@@ -55,9 +58,11 @@ from hexgait.hardware.backend import DynamixelBackend, JointState
 from hexgait.hardware.bus import BusError, ServoBus, exception_name
 from hexgait.hardware.mapping import ServoMap
 from hexgait.recording import Recording
+from hexgait.settings import DEFAULT_SETTLE_TIME
 
 ON_EXIT = ("hold", "release")
 DEFAULT_HOMING_SPEED = 0.3  # rad/s of the fastest joint while moving to the stance
+SETTLE_TIME = DEFAULT_SETTLE_TIME  # s a closed-loop controller's robot stands in the stance before the gait
 LATE_BUDGET = 0.5  # periods a tick may leave after its moment, by default, before the walk is stopped
 _PACE_READS = 3  # state reads timed at start-up; the fastest must fit in a period
 _BYTES_PER_TICK = 1024  # the log of a tick: 24 targets, goal ticks, angles, speeds and torques (an estimate)
@@ -74,7 +79,8 @@ class HardwareLog:
     ``tau`` (N·m, from Present Load × stall torque with Protocol 1.0 or Present Current × Kt with 2.0) (n, 24) read
     back, NaN at ticks without a read; ``goal_ticks`` (n, 24); ``rate`` (Hz); ``stop_reason``: "finished",
     "signal", or the fault's cause; ``safe_state``: what became of the servos, as read back ("servos hold their last
-    goals (torque on, verified on all 24)", "nothing was moved", …)."""
+    goals (torque on, verified on all 24)", "nothing was moved", …); ``events``: how many times each of the
+    controller's reflexes fired (:meth:`~hexgait.controllers.base.Controller.events`; none for the fixed gait)."""
 
     t: np.ndarray
     q_target: np.ndarray
@@ -86,6 +92,7 @@ class HardwareLog:
     rate: float
     stop_reason: str
     safe_state: str
+    events: dict[str, int]
 
     def recording(self) -> Recording:
         """The log as a :class:`~hexgait.recording.Recording` (source ``hardware``), one row per control tick."""
@@ -323,7 +330,6 @@ class _Walk:
         self.period = 1.0 / self.gait.rate
         self.reply_wait = self.period + late_budget  # a state read any longer misses the next tick's deadline
         self.log = _Log(self.ticks, self.gait.rate)
-        self.last: JointState | None = None
         self.armed = False  # from the first goal sent on, every way out leaves the servos in the on_exit state
         self.where = "before anything was moved"
 
@@ -340,6 +346,8 @@ class _Walk:
         self.backend.send(self.backend.goal_ticks(present))
         self.backend.set_torque(True)
         schedule = _Schedule(self.period, self.late_budget, "while moving to the standing stance")
+        if not isinstance(self.controller, OpenLoopController):  # it senses from tick 0: the robot must be still
+            path = np.vstack([path, np.repeat(path[-1:], round(SETTLE_TIME * self.gait.rate), axis=0)])
         for k, ticks in enumerate(path):
             if self.stop.requested:
                 return "signal"
@@ -396,25 +404,31 @@ class _Walk:
             if self.stop.requested:
                 return "signal"
             self.where = f"at tick {tick} of {n} ({tick * self.period:.2f} s into the gait)"
-            command = self.plan[tick] if self.plan is not None else self.controller.step(self._observe(tick))
-            ticks = self.backend.goal_ticks(command.q.reshape(24))  # a closed loop's targets: checked here
-            t = schedule.wait(tick)
-            self.backend.send(ticks)
+            if self.plan is not None:  # planned and checked: sent on the tick, the state read after it
+                command = self.plan[tick]
+                ticks = self.backend.target_ticks(command.q.reshape(24))
+                t = schedule.wait(tick)
+                self.backend.send(ticks)
+                if tick % self.read_every == 0:
+                    self._read(tick)
+            else:  # closed loop: the state read on the tick, the targets it leads to checked and sent at once
+                t = schedule.wait(tick)
+                state = self._read(tick)
+                command = self.controller.step(
+                    Observation(tick, tick * self.period, *(x.reshape(6, 4) for x in (state.q, state.omega, state.tau)))
+                )  # no foot sensors, no IMU
+                ticks = self.backend.target_ticks(command.q.reshape(24))  # joint and tick limits: refused, not clamped
+                self.backend.send(ticks)
             self.log.sent(tick, t, command, ticks)
-            if tick % self.read_every == 0:
-                state = self.last = self.backend.read(self.reply_wait)
-                self.log.read(tick, state)
-                if state.alarms:
-                    raise BusError(f"servo alarm: {self._alarm_text(state.alarms)}")
         return "finished"
 
-    def _observe(self, tick: int) -> Observation:
-        """What a closed-loop controller is told at ``tick``: the state read at the tick before (at tick 0, a read
-        now); the robot has no foot sensors and no IMU."""
-        state = self.last if self.last is not None else self.backend.read(self.reply_wait)
-        return Observation(
-            tick, tick * self.period, state.q.reshape(6, 4), state.omega.reshape(6, 4), state.tau.reshape(6, 4)
-        )
+    def _read(self, tick: int) -> JointState:
+        """The state read at ``tick`` and logged; an alarm in it stops the walk."""
+        state = self.backend.read(self.reply_wait)
+        self.log.read(tick, state)
+        if state.alarms:
+            raise BusError(f"servo alarm: {self._alarm_text(state.alarms)}")
+        return state
 
     def _alarm_text(self, raised: dict[int, list[str]]) -> str:
         return "; ".join(f"{i} ({self.backend.joint_of(i)}): {', '.join(names)}" for i, names in raised.items())
@@ -429,7 +443,7 @@ class _Walk:
         """The servos left safe after the gait finished or a signal stopped it; a state that could not be verified
         is a fault."""
         verified, safe = self.leave_safe()
-        log = self.log.result(reason, safe)
+        log = self.log.result(reason, safe, self.controller.events())
         if not verified:
             ended = "the gait finished" if reason == "finished" else "the walk was stopped by a signal"
             raise WalkFault(f"{ended}, but {safe}", log)
@@ -440,7 +454,7 @@ class _Walk:
         cause = describe_exception(exc)
         _verified, safe = self.leave_safe()
         message = f"{cause}; {safe}" if not self.armed else f"{cause}; the walk stopped {self.where}; {safe}"
-        return WalkFault(message, self.log.result(cause, safe))
+        return WalkFault(message, self.log.result(cause, safe, self.controller.events()))
 
     def leave_safe(self) -> tuple[bool, str]:
         """Put the servos in the ``on_exit`` state as far as the bus still carries it, and read Torque Enable back:
@@ -548,7 +562,7 @@ class _Log:
     def read(self, tick: int, state: JointState) -> None:
         self.q[tick], self.omega[tick], self.tau[tick] = state.q, state.omega, state.tau
 
-    def result(self, reason: str, safe_state: str) -> HardwareLog:
+    def result(self, reason: str, safe_state: str, events: dict[str, int]) -> HardwareLog:
         n = self.count
         return HardwareLog(
             self.t[:n],
@@ -561,4 +575,5 @@ class _Log:
             self.rate,
             reason,
             safe_state,
+            events,
         )
