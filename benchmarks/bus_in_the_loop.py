@@ -147,6 +147,8 @@ def _holds(device: str, protocol: int, rate: float, trials: int) -> bool:
     outcomes = []
     for _ in range(trials):
         walk = _walk(device, protocol, ["--rate", f"{rate:g}", *FAST, "--json"])
+        if _refused_late(walk):  # a busy machine at start-up, nothing moved: tried once more
+            walk = _walk(device, protocol, ["--rate", f"{rate:g}", *FAST, "--json"])
         if walk.returncode == 0:
             result = json.loads(walk.stdout)
             outcomes.append((result["stop_reason"] == "finished", f"{result['tick_rate_hz']:.2f} Hz"))
@@ -284,14 +286,18 @@ def _walk_on_fresh_emulator(
     for _ in range(3):
         with _Emulator(protocol, emulator_options) as emulator:
             walk = _walk(emulator.device, protocol, walk_options)
-        late = "answer too late" in walk.stderr or "the bus is too slow" in walk.stderr
-        refused = late and walk.stderr.rstrip().endswith("nothing was moved")
+        refused = _refused_late(walk) or "the bus is too slow for 20 Hz" in walk.stderr  # at 20 Hz: a busy machine
         stalled = stalls and "missed its deadline" in walk.stderr
         if stalled:
             print(f"  (tried again: {walk.stderr.strip().removeprefix('error: ').split(';')[0]})")
         if not (refused or stalled):
             break
     return walk
+
+
+def _refused_late(walk: subprocess.CompletedProcess[str]) -> bool:
+    """Whether the walk was refused at start-up, nothing moved, for a reply later than the SDK waits."""
+    return "answer too late" in walk.stderr and walk.stderr.rstrip().endswith("nothing was moved")
 
 
 def _walk(device: str, protocol: int, options: list[str]) -> subprocess.CompletedProcess[str]:

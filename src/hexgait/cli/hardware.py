@@ -141,7 +141,7 @@ class _NotOnTheBus(argparse.Action):
         self, parser: argparse.ArgumentParser, namespace: argparse.Namespace, values: Any, option: str | None = None
     ) -> None:
         parser.error(
-            f"{option}: on the servo bus a controller gets what the servos report, a tick old — foot forces estimated "
+            f"{option}: on the servo bus a controller gets what the servos report on each tick — foot forces estimated "
             "from their load or current (the robot has no foot sensors, no IMU), nothing to choose"
         )
 
