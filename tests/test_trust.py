@@ -15,7 +15,7 @@ from hexgait.studies import ResultsStore
 from hexgait.studies.grid import grid_points
 from hexgait.studies.paper.body_height import BodyHeight, near_optimal
 from hexgait.studies.paper.foot_radius import FootRadius
-from hexgait.studies.paper.rough import Rough, passed
+from hexgait.studies.paper.rough import Plan, Rough, passed
 from hexgait.studies.paper.slope import Slope
 from hexgait.studies.report import reproduce
 from hexgait.studies.runner import Execution, make_points, run_sweep
@@ -24,6 +24,7 @@ from hexgait.walk import simulate_walk
 
 FAST = {"servo": "mx106", "settle_time": 0.2}  # the cheaper servo model, a short settling
 SERIAL = Execution(workers=1, progress=False)
+TINY_PLAN = Plan(2, (0.1,), (0,), (0,), (), (0.1,), ("elevator",), (0.1,))  # one walk of each closed-loop part
 
 
 class SmallSlope(Slope):
@@ -44,8 +45,8 @@ def test_a_study_rerun_on_its_store_gives_identical_findings_and_table(tmp_path)
     assert first.findings["max_climbable_slope_deg"] > 0.0  # found by bisection, then reused
 
 
-def _tiny(study, grid):
-    return type(f"Tiny{type(study).__name__}", (type(study),), {"quick_grid": grid})()
+def _tiny(study, grid, **attributes):
+    return type(f"Tiny{type(study).__name__}", (type(study),), {"quick_grid": grid, **attributes})()
 
 
 def test_reproduce_on_its_own_store_rewrites_the_same_report_but_its_timing_line(tmp_path, monkeypatch):
@@ -53,7 +54,7 @@ def test_reproduce_on_its_own_store_rewrites_the_same_report_but_its_timing_line
         "body-height": _tiny(BodyHeight(), {"step_height": [0.025], "body_height": [0.05, 0.0625]}),
         "foot-radius": _tiny(FootRadius(), {"step_height": [0.025], "foot_radius": [0.3, 0.35]}),
         "slope": _tiny(Slope(), {"slope_deg": [0.0, 60.0]}),
-        "rough": _tiny(Rough(), {"rough_height": [0.025, 0.1], "seed": [0, 1]}),
+        "rough": _tiny(Rough(), {"rough_height": [0.025, 0.1], "seed": [0, 1]}, quick_plan=TINY_PLAN),
     }
     monkeypatch.setattr("hexgait.studies.report.STUDIES", tiny)
     first = reproduce(tmp_path, quick=True, execution=SERIAL, overrides=FAST)

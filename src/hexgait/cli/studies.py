@@ -19,11 +19,13 @@ from hexgait.cli.walk import (
     physics_options,
     walk_options,
 )
+from hexgait.controllers.registry import CONTROLLERS
 from hexgait.errors import HexgaitError
-from hexgait.studies.grid import grid_points, load_study_file, parse_param
+from hexgait.studies.grid import grid_points, load_study_file, parse_param, parse_values
 from hexgait.studies.optimize import DEFAULT_WARMUP_CYCLES
+from hexgait.studies.paper.rough import DEFAULT_CONTROLLERS
 from hexgait.studies.registry import STUDIES, study_named
-from hexgait.studies.report import reproduce, timing_line
+from hexgait.studies.report import compared, reproduce, timing_line
 from hexgait.studies.runner import BACKENDS, Execution, SweepSummary, check_execution, make_points, run_sweep
 from hexgait.studies.store import EXPORT_FORMATS, ResultsStore
 from hexgait.studies.study import check_study, run_study
@@ -62,6 +64,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     study.add_argument("--quick", action="store_true", help="a coarser grid, for a first look")
     study.add_argument("--out", metavar="DIR", help="where the figure, table and store go (default out/NAME)")
     add_measurement_options(study, duration=False)
+    _add_controller_option(study)
     _add_execution_options(study)
     add_robot_option(study)
     add_json_option(study)
@@ -71,6 +74,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     again.add_argument("--quick", action="store_true", help="coarser grids (about a minute on 2 cores)")
     again.add_argument("--out", default="out/reproduce", metavar="DIR", help="output folder (default out/reproduce)")
     add_measurement_options(again, duration=False)
+    _add_controller_option(again)
     _add_execution_options(again)
     add_robot_option(again)
     again.set_defaults(handler=run_reproduce)
@@ -85,6 +89,20 @@ def register(commands: argparse._SubParsersAction) -> None:
     add_robot_option(search)
     add_json_option(search)
     search.set_defaults(handler=run_optimize)
+
+
+def _add_controller_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--controller",
+        metavar="NAME,…",
+        help=f"controllers, comma-separated ({', '.join(CONTROLLERS)}); the rough study compares each (default "
+        f"{','.join(DEFAULT_CONTROLLERS)}), another study walks the one given (default fixed)",
+    )
+
+
+def _controllers(args: argparse.Namespace) -> tuple[str, ...] | None:
+    """The ``--controller`` list, checked; None when not given (each study's default)."""
+    return None if args.controller is None else tuple(parse_values("controller", args.controller))
 
 
 def _add_execution_options(parser: argparse.ArgumentParser) -> None:
@@ -163,10 +181,11 @@ def run_study_command(args: argparse.Namespace) -> None:
     study = study_named(args.name)
     out = output_folder(args.out or f"out/{study.name}", "--out")
     overrides = measurement_options(args)
+    controllers = _controllers(args)
     execution = _execution(args, progress=not args.json)
-    check_study(study, args.quick, overrides, args.robot)  # a refused study leaves no file behind
+    check_study(study, args.quick, overrides, args.robot, controllers)  # a refused study leaves no file behind
     with ResultsStore(out / "results.sqlite") as store:
-        run = run_study(study, store, out, args.quick, execution, args.robot, overrides)
+        run = run_study(study, store, out, args.quick, execution, args.robot, overrides, controllers)
     if args.json:
         emit_json({"study": run.name, "findings": run.findings, "figure": str(run.figure), "table": str(run.table)})
         return
@@ -224,10 +243,11 @@ def run_optimize(args: argparse.Namespace) -> None:
 def run_reproduce(args: argparse.Namespace) -> None:
     out = output_folder(args.out, "--out")
     overrides = measurement_options(args)
+    controllers = _controllers(args)
     execution = _execution(args)
-    for study in STUDIES.values():
-        check_study(study, args.quick, overrides, args.robot)  # a refused reproduction leaves no file behind
-    result = reproduce(out, args.quick, execution, args.robot, overrides)
+    for study in STUDIES.values():  # a refused reproduction leaves no file behind
+        check_study(study, args.quick, overrides, args.robot, compared(study, controllers))
+    result = reproduce(out, args.quick, execution, args.robot, overrides, controllers)
     walks = sum(s.total for s in result.sweeps)
     print(f"{walks} walks; report written to {result.report}")
     print(timing_line(result.sweeps, result.elapsed_s))

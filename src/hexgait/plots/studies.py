@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -57,9 +58,14 @@ def plot_slope(points: list[tuple[float, float, str]], path: Path) -> None:
     plt.close(figure)
 
 
-def plot_rough(summary: dict[float, dict[str, Any]], path: Path) -> None:
-    """Pass rate and mean progress (with their 95 % intervals) and straightness against the terrain's altitude."""
-    figure, (left, right) = plt.subplots(1, 2, figsize=(11, 4.2))
+def plot_rough(
+    summary: dict[float, dict[str, Any]], closed_loop: dict[str, dict[str, dict[str, Any]]], path: Path
+) -> None:
+    """The paper's part: pass rate and mean progress (with their 95 % intervals) and straightness against the
+    terrain's altitude; then, with the closed-loop part, each controller's pass rate on each terrain."""
+    panels = 3 if closed_loop else 2
+    figure, axes = plt.subplots(1, panels, figsize=(5.5 * panels, 4.2))
+    left, right = axes[0], axes[1]
     heights = np.array([h * 1000 for h in summary])
     groups = list(summary.values())
     progress = np.array([s["progress_mean"] for s in groups])
@@ -74,15 +80,37 @@ def plot_rough(summary: dict[float, dict[str, Any]], path: Path) -> None:
     left.set(
         xlabel="terrain maximum altitude (mm)",
         ylabel="share (95 % intervals)",
-        title="progress on rough terrain (Fig. 11)",
+        title="the fixed gait, one cycle (Fig. 11)",
     )
     left.legend()
     right.plot(heights, [s["lateral_mean_m"] * 1000 for s in groups], "o-", label="lateral (mm)")
     right.plot(heights, [s["heading_mean_deg"] for s in groups], "s-", label="|heading| (°)")
     right.set(xlabel="terrain maximum altitude (mm)", title="straightness (means)")
     right.legend()
-    for axis in (left, right):
+    if closed_loop:
+        _plot_pass_rates(axes[2], closed_loop)
+    for axis in axes:
         axis.grid(alpha=0.3)
     figure.tight_layout()
     figure.savefig(path, dpi=110)
     plt.close(figure)
+
+
+def _plot_pass_rates(axis: Any, closed_loop: dict[str, dict[str, dict[str, Any]]]) -> None:
+    """Each controller's pass rate (Wilson 95 % interval) on each terrain, as grouped bars."""
+    terrains = list(dict.fromkeys(t for groups in closed_loop.values() for t in groups))
+    width = 0.8 / len(closed_loop)
+    for i, (controller, groups) in enumerate(closed_loop.items()):
+        x = np.arange(len(terrains)) + (i - (len(closed_loop) - 1) / 2) * width
+        shown = [groups.get(t) for t in terrains]
+        rate = np.array([math.nan if s is None else s["pass_rate"] for s in shown])
+        error = np.array(
+            [
+                [0.0, 0.0] if s is None else [s["pass_rate"] - s["pass_low"], s["pass_high"] - s["pass_rate"]]
+                for s in shown
+            ]
+        )
+        axis.bar(x, rate, width=width, yerr=error.T, capsize=2, label=controller)
+    axis.set_xticks(np.arange(len(terrains)), terrains, rotation=30, ha="right", fontsize=8)
+    axis.set(ylabel="pass rate (95 % intervals)", ylim=(0, 1.05), title="closed loop: pass rate by terrain")
+    axis.legend()

@@ -18,7 +18,7 @@ from hexgait.studies.numerics import REFINEMENTS, NumericalError, numerical_erro
 from hexgait.studies.registry import STUDIES
 from hexgait.studies.runner import Execution, SweepSummary
 from hexgait.studies.store import ResultsStore
-from hexgait.studies.study import StudyRun, run_study, scenario_runner
+from hexgait.studies.study import Study, StudyRun, run_study, scenario_runner
 
 ERROR_METRICS = ("sum_rms_power_w", "energy_j", "electrical_energy_j", "distance_m")
 """The metrics whose numerical error the report measures, on the paper's walk."""
@@ -46,22 +46,33 @@ def reproduce(
     execution: Execution | None = None,
     robot: str | None = None,
     overrides: dict[str, Any] | None = None,
+    controllers: tuple[str, ...] | None = None,
 ) -> Reproduction:
-    """Run every registered study and the timestep check into ``out/results.sqlite``; write ``out/REPORT.md``."""
+    """Run every registered study and the timestep check into ``out/results.sqlite``; write ``out/REPORT.md``.
+    ``controllers`` (None: each study's default) are those the studies that compare controllers compare; the
+    others walk the paper's fixed gait."""
     started = time.perf_counter()
     execution = execution or Execution()
     overrides = dict(overrides or {})
     out.mkdir(parents=True, exist_ok=True)
     checks: list[SweepSummary] = []
     with ResultsStore(out / "results.sqlite") as store:
-        runs = [run_study(study, store, out, quick, execution, robot, overrides) for study in STUDIES.values()]
+        runs = [
+            run_study(study, store, out, quick, execution, robot, overrides, compared(study, controllers))
+            for study in STUDIES.values()
+        ]
         check = scenario_runner(store, execution, robot, "timestep check", checks)
         errors = numerical_errors(overrides, ERROR_METRICS, check)
     elapsed = time.perf_counter() - started
     report = out / "REPORT.md"
     result = Reproduction(report, runs, errors, checks, elapsed)
-    report.write_text(render_report(result, quick, overrides), encoding="utf-8")
+    report.write_text(render_report(result, quick, overrides, controllers), encoding="utf-8")
     return result
+
+
+def compared(study: Study, controllers: tuple[str, ...] | None) -> tuple[str, ...] | None:
+    """The controllers ``reproduce`` hands a study: the list to one that compares controllers, none to another."""
+    return controllers if study.default_controllers is not None else None
 
 
 def timing_line(sweeps: list[SweepSummary], elapsed: float) -> str:
@@ -76,7 +87,9 @@ def timing_line(sweeps: list[SweepSummary], elapsed: float) -> str:
     )
 
 
-def render_report(result: Reproduction, quick: bool, overrides: dict[str, Any]) -> str:
+def render_report(
+    result: Reproduction, quick: bool, overrides: dict[str, Any], controllers: tuple[str, ...] | None = None
+) -> str:
     """REPORT.md: the protocol, the numerical error, the claims table, and every study's figure and table."""
     power_error = result.errors["sum_rms_power_w"].relative_error
     warmup = overrides.get("warmup_cycles", 0)
@@ -86,6 +99,7 @@ def render_report(result: Reproduction, quick: bool, overrides: dict[str, Any]) 
         else f"one full cycle measured after {warmup} warm-up cycle(s)"
     )
     options = "".join(f" --{k.replace('_', '-')} {v}" for k, v in sorted(overrides.items()))
+    options += f" --controller {','.join(controllers)}" if controllers else ""
     lines = [
         "# Reproduction of Sion, Birglen & Vande Wouwer, *Gait simulation of an hexapodal robot*",
         "",
@@ -122,7 +136,7 @@ def render_report(result: Reproduction, quick: bool, overrides: dict[str, Any]) 
             f"{len(run.rows)} walks ({len(failed)} could not run); table: [{run.table.name}]({run.table.name})."
         )
         if failed:
-            axes = list(run.study.grid)
+            axes = run.study.axes()
             lines += ["", "Walks that could not run:", ""]
             lines += [f"- {', '.join(f'{a} = {r.get(a)}' for a in axes)}: {r['error']}" for r in failed[:8]]
         lines += ["", *run.study.report_table(run.rows)]

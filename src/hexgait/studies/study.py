@@ -48,6 +48,24 @@ class Study(ABC):
     grid: ClassVar[dict[str, list[Any]]]
     quick_grid: ClassVar[dict[str, list[Any]]]
     table_order: ClassVar[list[str]]
+    default_controllers: ClassVar[tuple[str, ...] | None] = None
+    """The controllers the study compares (each a part of its grid), or None: one controller, the ``controller``
+    parameter (the paper's fixed gait unless overridden)."""
+
+    def scenarios(
+        self, quick: bool, fixed: dict[str, Any], controllers: tuple[str, ...] | None
+    ) -> list[dict[str, Any]]:
+        """The grid's scenarios, each with the fixed parameters. A study that compares controllers lays out one
+        part per controller; the others walk the controller in ``fixed``."""
+        return grid_points(self.quick_grid if quick else self.grid, fixed)
+
+    def swept(self, quick: bool) -> set[str]:
+        """The parameters the study sweeps: none of them can also be fixed."""
+        return set(self.quick_grid if quick else self.grid)
+
+    def axes(self) -> list[str]:
+        """The parameters that tell the study's walks apart, for listing those that could not run."""
+        return list(self.grid)
 
     def refine(self, rows: list[Row], fixed: dict[str, Any], run: Runner) -> list[Row]:
         """Further points chosen from the grid's rows (none by default); returns their rows."""
@@ -104,23 +122,38 @@ def scenario_runner(
 
 
 def study_scenarios(
-    study: Study, quick: bool = False, overrides: dict[str, Any] | None = None
+    study: Study,
+    quick: bool = False,
+    overrides: dict[str, Any] | None = None,
+    controllers: tuple[str, ...] | None = None,
 ) -> tuple[list[dict[str, Any]], dict[str, Any]]:
-    """The grid's scenarios of a study and its fixed parameters with ``overrides``; a parameter both swept and
-    overridden is refused."""
-    grid = study.quick_grid if quick else study.grid
+    """The grid's scenarios of a study and its fixed parameters with ``overrides``, for ``controllers`` (None: the
+    study's default); a parameter both swept and overridden is refused, and so are several controllers for a study
+    that compares none."""
     overrides = dict(overrides or {})
-    swept = sorted(set(overrides) & set(grid))
+    swept = sorted(set(overrides) & study.swept(quick))
     if swept:
         raise HexgaitError(f"{swept[0]} is swept by the {study.name} study; it cannot also be fixed")
+    if study.default_controllers is None and controllers is not None:
+        if len(controllers) > 1:
+            raise HexgaitError(
+                f"the {study.name} study walks one controller; give one --controller (only rough compares several)"
+            )
+        overrides["controller"] = controllers[0]
     fixed = {**study.fixed, **overrides}
-    return grid_points(grid, fixed), fixed
+    return study.scenarios(quick, fixed, controllers or study.default_controllers), fixed
 
 
-def check_study(study: Study, quick: bool, overrides: dict[str, Any], robot: str | None) -> None:
+def check_study(
+    study: Study,
+    quick: bool,
+    overrides: dict[str, Any],
+    robot: str | None,
+    controllers: tuple[str, ...] | None = None,
+) -> None:
     """Refuse now, before a file is written, a study whose points could not all be made (a bad override, robot or
     parameter)."""
-    make_points(study_scenarios(study, quick, overrides)[0], robot)
+    make_points(study_scenarios(study, quick, overrides, controllers)[0], robot)
 
 
 def row_columns(params: dict[str, Any]) -> list[str]:
@@ -136,10 +169,11 @@ def run_study(
     execution: Execution | None = None,
     robot: str | None = None,
     overrides: dict[str, Any] | None = None,
+    controllers: tuple[str, ...] | None = None,
 ) -> StudyRun:
-    """Run a study (its quick grid if ``quick``), with ``overrides`` added to its fixed parameters, and write its
-    figure and table into ``out``."""
-    scenarios, fixed = study_scenarios(study, quick, overrides)
+    """Run a study (its quick grid if ``quick``), with ``overrides`` added to its fixed parameters, for
+    ``controllers`` (None: the study's default), and write its figure and table into ``out``."""
+    scenarios, fixed = study_scenarios(study, quick, overrides, controllers)
     sweeps: list[SweepSummary] = []
     run = scenario_runner(store, execution or Execution(), robot, study.name, sweeps)
     rows = run(scenarios)
