@@ -11,15 +11,15 @@ walks that got somewhere, and the wall time per walk.
     python benchmarks/reactive_goals.py rough --height 0.05 --sensing estimated --sensor-delay 0.02
     python benchmarks/reactive_goals.py slope --angles 30,35,40,42,45 --cycles 1
     python benchmarks/reactive_goals.py flat
-    python benchmarks/reactive_goals.py curb --step 0.1 --speed 0.02 --cycles 10
+    python benchmarks/reactive_goals.py curb --step 0.1 --speed 0.02 --cycles 10 --headings -10,-5,0,5,10
     python benchmarks/reactive_goals.py stairs --step 0.06 --speed 0.02 --cycles 10
-    python benchmarks/reactive_goals.py rocks --step 0.15 --speed 0.02 --cycles 10
+    python benchmarks/reactive_goals.py rocks --step 0.15 --correlation 0.25 --seeds 10 --speed 0.02 --cycles 10
     python benchmarks/reactive_goals.py terrain --terrain heightmap:ground.csv --grid-spacing 0.01
 
 Slopes, obstacles and single terrains also print each walk: its progress, and whether it fell or slipped (a slope
-is *climbed* when the walk neither falls nor slips, as in the slope study). Curbs, stairs and rock fields are
-heightmaps written for the run (3 m square, 10 mm grid): a curb of ``--step`` m at 0.4 m ahead of the body, stairs
-of ``--step`` m risers and 0.3 m treads from there, and a field of smoothed random rocks ``--step`` m high.
+is *climbed* when the walk neither falls nor slips, as in the slope study). Curbs, stairs and rock fields are the
+terrain kinds of ``--terrain``: ``curb:STEP:DISTANCE`` and ``stairs:STEP:TREAD:DISTANCE`` walked from each of
+``--headings`` (degrees), and ``rocks:STEP:CORRELATION:SEED`` over ``--seeds`` seeds.
 """
 
 from __future__ import annotations
@@ -27,18 +27,14 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 PROGRESS_BAND = (0.75, 1.25)
 GOOD_PROGRESS = 0.9
-SPACING = 0.01  # m, the obstacle heightmaps' grid
-OBSTACLE_START = 0.4  # m ahead of the body's start: clear of the front feet's home (0.21 m at R = 0.3 m)
 
 
 def walk(params: dict[str, Any]) -> dict[str, Any]:
@@ -125,31 +121,20 @@ def scenarios(args: argparse.Namespace) -> list[tuple[str, dict[str, Any]]]:
         elif args.kind == "terrain":
             terrain = {"terrain": args.terrain, "grid_spacing": args.grid_spacing}
             out.append((f"{args.terrain} {label}", {**common, **terrain}))
+        elif args.kind == "rocks":
+            field = f"rocks:{args.step:g}:{args.correlation:g}"
+            out += [(f"{field} {label}", {**common, "terrain": f"{field}:{seed}"}) for seed in range(args.seeds)]
         else:
-            terrain = {"terrain": f"heightmap:{obstacle(args.kind, args.step)}", "grid_spacing": SPACING}
-            out.append((f"{args.kind} {args.step:g} m {label}", {**common, **terrain}))
+            step = obstacle(args)
+            out += [(f"{step} {label}", {**common, "terrain": step, "heading_deg": a}) for a in args.headings]
     return out
 
 
-def obstacle(kind: str, step: float) -> Path:
-    """A heightmap CSV of a curb, stairs or a smoothed rock field (see the module docstring), in a temporary
-    folder."""
-    half = 1.5
-    x = np.arange(-half, half + SPACING / 2, SPACING)
-    xx = np.broadcast_to(x, (len(x), len(x)))
-    if kind == "curb":
-        heights = np.where(xx >= OBSTACLE_START, step, 0.0)
-    elif kind == "stairs":
-        heights = np.clip(np.floor((xx - OBSTACLE_START) / 0.3) + 1, 0, None) * step
-    else:
-        from scipy.ndimage import gaussian_filter
-
-        noise = gaussian_filter(np.random.default_rng(0).uniform(size=xx.shape), sigma=0.08 / SPACING)
-        heights = (noise - noise.min()) / np.ptp(noise) * step
-        heights[np.abs(xx) < 0.3] = heights[np.abs(xx) < 0.3].min()  # the robot starts on level ground
-    path = Path(tempfile.mkdtemp(prefix="hexgait-")) / f"{kind}.csv"
-    np.savetxt(path, heights[::-1], delimiter=",", fmt="%.5f")
-    return path
+def obstacle(args: argparse.Namespace) -> str:
+    """The curb or the stairs the command asks for, as a terrain string."""
+    if args.kind == "curb":
+        return f"curb:{args.step:g}:{args.distance:g}"
+    return f"stairs:{args.step:g}:{args.tread:g}:{args.distance:g}"
 
 
 def main() -> None:
@@ -158,8 +143,14 @@ def main() -> None:
         "kind", choices=["rough", "slope", "flat", "curb", "stairs", "rocks", "terrain"], help="which goal's scenarios"
     )
     parser.add_argument("--step", type=float, default=0.1, help="m: curb height, stair riser, rock height")
+    parser.add_argument("--distance", type=float, default=0.4, help="m ahead of the start: curb, first stair")
+    parser.add_argument("--tread", type=float, default=0.3, help="m, stairs (default 0.3)")
+    parser.add_argument("--correlation", type=float, default=0.25, help="m, the rocks' correlation length")
+    parser.add_argument(
+        "--headings", type=lambda t: [float(v) for v in t.split(",")], default=[0.0], help="°, curb and stairs"
+    )
     parser.add_argument("--height", type=lambda t: [float(v) for v in t.split(",")], default=[0.1], help="m, rough")
-    parser.add_argument("--seeds", type=int, default=20, help="rough terrains per height (default 20)")
+    parser.add_argument("--seeds", type=int, default=20, help="rough terrains per height, rock fields (default 20)")
     parser.add_argument(
         "--angles", type=lambda t: [float(v) for v in t.split(",")], default=[30.0, 35.0, 40.0, 42.0, 45.0]
     )
