@@ -423,6 +423,12 @@ CASES = [
     case("sweep-param-cycles-1e9", "sweep --param cycles=1,1e9", mentions="cycles"),
     case("optimize-trials-1e12", "optimize --trials 1e12", mentions="trials"),
     case("study-warmup-cycles-1e9", "study body-height --quick --out o --warmup-cycles 1e9", mentions="warm"),
+    case("study-controller-unknown", "study rough --quick --out o --controller fixed,bogus", mentions="bogus"),
+    case("study-controller-empty", "study rough --quick --out o --controller ''", mentions="controller"),
+    case("study-slope-two-controllers", "study slope --quick --out o --controller fixed,reactive", mentions="slope"),
+    case(
+        "reproduce-controller-repeated", "reproduce --quick --out o --controller reactive,reactive", mentions="repeat"
+    ),
     case("hw-walk-cycles-1e9", f"{HW_WALK} --cycles 1e9", mentions="cycles"),
     # --- robot files: every number finite and physical -------------------------------------------------------------
     bad_robot("torque-limit-inf", "torque_limit = 5.0", "torque_limit = inf"),
