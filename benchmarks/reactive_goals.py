@@ -11,7 +11,7 @@ walks that got somewhere, and the wall time per walk.
     python benchmarks/reactive_goals.py rough --height 0.05 --sensing estimated --sensor-delay 0.02
     python benchmarks/reactive_goals.py slope --angles 30,35,40,42,45 --cycles 1
     python benchmarks/reactive_goals.py flat
-    python benchmarks/reactive_goals.py curb --step 0.1 --speed 0.02 --cycles 10 --headings -10,-5,0,5,10
+    python benchmarks/reactive_goals.py curb --step 0.1 --speed 0.02 --cycles 10 --headings=-10,-5,0,5,10
     python benchmarks/reactive_goals.py stairs --step 0.06 --speed 0.02 --cycles 10
     python benchmarks/reactive_goals.py rocks --step 0.15 --correlation 0.25 --seeds 10 --speed 0.02 --cycles 10
     python benchmarks/reactive_goals.py terrain --terrain heightmap:ground.csv --grid-spacing 0.01
