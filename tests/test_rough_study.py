@@ -8,7 +8,6 @@ import sys
 import pytest
 
 from hexgait.cli import main
-from hexgait.cli.output import _plain
 from hexgait.controllers.reflexes import PIECES
 from hexgait.studies.grid import grid_points
 from hexgait.studies.paper.rough import QUICK, Plan, Rough, terrain_group
@@ -104,17 +103,19 @@ def test_the_study_compares_the_controllers_side_by_side_and_a_rerun_changes_not
         "--json",
     ]
     assert main(argv) == 0
-    first = json.loads(capsys.readouterr().out)["findings"]
+    printed = capsys.readouterr().out
+    first = json.loads(printed)["findings"]
     assert set(first["closed_loop"]) == {"fixed", "reactive"}
     assert set(first["closed_loop"]["reactive"]) == {"rough:0.1"}
     assert set(first["ablation"]) == {"without elevator on rough:0.1"}
     assert set(first["sensing"]) == {"estimated, 20 ms on rough:0.1"}
     table = (out / "rough.csv").read_bytes()
+    assert main(argv) == 0
+    assert capsys.readouterr().out == printed  # the same findings, byte for byte, from the stored walks
+    assert (out / "rough.csv").read_bytes() == table
     with ResultsStore(out / "results.sqlite") as store:
         again = run_study(TinyRough(), store, out, True, SERIAL, controllers=("fixed", "reactive"))
     assert sum(s.ran for s in again.sweeps) == 0  # every walk reused from the store
-    assert json.loads(json.dumps(_plain(again.findings))) == first
-    assert (out / "rough.csv").read_bytes() == table
     report = "\n".join(again.study.report_table(again.rows))
     assert "| `rough:0.1` |" in report
     assert "| fixed: pass | fixed: progress | fixed: fell | fixed: CoT | reactive: pass |" in report
