@@ -128,6 +128,17 @@ def test_an_overload_during_the_walk_stops_it_in_the_requested_state(robot, prot
         assert torque[3] == 0 and {torque[i] for i in torque if i != 3} == {1}
 
 
+def test_an_overload_while_moving_to_the_stance_stops_the_homing(robot):
+    # homing at 0.3 rad/s takes seconds, the heaviest-loaded phase: its alarms are read at least once a second
+    with BusEmulator(_ids(robot), 1, Faults(overload={3: 1.5})) as emulator:
+        with pytest.raises(
+            WalkFault, match=r"^servo alarm: 3 \(LF_tibia\): overload; the walk stopped while moving to the standing"
+        ) as f:
+            _walk(robot, emulator, "release", homing_speed=0.3)
+        torque = _torque(emulator.device, 1, _ids(robot))
+    assert str(f.value).endswith(_told("release", verified=True)) and set(torque.values()) == {0}
+
+
 @pytest.mark.parametrize(("protocol", "on_exit"), GRID)
 def test_an_overload_before_the_torque_is_on_is_refused_before_anything_moves(robot, protocol, on_exit):
     with BusEmulator(_ids(robot), protocol, Faults(overload={3: 0.0})) as emulator:
@@ -224,6 +235,35 @@ def test_a_closed_loop_target_past_a_joint_limit_stops_the_walk_safely_unsent(ro
         past = ServoMap.from_robot(robot).reading(1, robot.joint_limits()[0, 1, 1])
         assert all(goals[2] < past for _t, goals in emulator.goal_log)  # no goal beyond the limit reached the bus
         assert set(_torque(emulator.device, protocol, _ids(robot)).values()) == {_wanted(on_exit)}
+
+
+class _Stalling(Controller):
+    """A closed-loop controller that walks the fixed gait, but at ``tick`` takes ``seconds`` to decide."""
+
+    def __init__(self, robot, gait, tick, seconds):
+        self.fixed, self.gait, self.tick, self.seconds = FixedGait(robot, gait), gait, tick, seconds
+
+    def stance(self):
+        return self.fixed.stance()
+
+    def reset(self):
+        self.fixed.reset()
+
+    def step(self, observation):
+        if observation.tick == self.tick:
+            time.sleep(self.seconds)
+        return self.fixed.step(observation)
+
+
+def test_a_closed_loop_step_too_slow_for_its_deadline_stops_the_walk_before_its_goals_leave(robot):
+    # the tick's read was on time; its controller's step was not: the deadline holds when the goals would leave
+    gait = GaitParameters()
+    with BusEmulator(_ids(robot), 1) as emulator:
+        with pytest.raises(WalkFault, match=r"missed its deadline while walking: tick 5 could leave only") as fault:
+            _walk(robot, emulator, "release", gait, controller=_Stalling(robot, gait, tick=5, seconds=4 * CALM))
+        assert isinstance(fault.value.__cause__, DeadlineMissed)
+        assert len(fault.value.log.t) == 5  # ticks 0 to 4 were sent, not the late fifth
+        assert set(_torque(emulator.device, 1, _ids(robot)).values()) == {_wanted("release")}
 
 
 @pytest.mark.parametrize("protocol", [1, 2])

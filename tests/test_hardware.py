@@ -8,6 +8,7 @@ import pytest
 
 pytest.importorskip("dynamixel_sdk")
 
+from hexgait.errors import HexgaitError
 from hexgait.gait import GaitGenerator, GaitParameters
 from hexgait.hardware.backend import MissingServos
 from hexgait.hardware.bus import BusError, ServoBus, ServoConfigurationError
@@ -99,6 +100,28 @@ def test_targets_outside_the_tick_limits_are_refused_before_anything_is_sent(rob
             TargetRefused, match=r"joint LF_femur \(servo 2\): target .* outside its limits \[1500, 2600\]"
         ):
             run_hardware_walk(narrow, GaitParameters(), bus)
+        bus.close()
+        assert emulator.goal_log == []
+
+
+def test_a_leg_resting_outside_its_joint_limits_is_refused_before_anything_moves(robot, tmp_path):
+    import hexgait
+
+    # every coxa's zero 1138 ticks (100°) below the emulator's resting 2048: each coxa reads +100°, past its 70°
+    text = (
+        hexgait.default_robot_path()
+        .read_text()
+        .replace("zero_ticks = [2048, 2048, 2048, 2048]", "zero_ticks = [910, 2048, 2048, 2048]")
+    )
+    path = tmp_path / "turned.toml"
+    path.write_text(text)
+    turned = hexgait.load_robot(path)
+    with BusEmulator(_ids(turned), 1) as emulator:
+        bus = ServoBus(emulator.device, 1)
+        with pytest.raises(
+            HexgaitError, match=r"^servo 1 \(LF_coxa\) is at 100\.0°, outside its joint limits \[-70, 70\]°"
+        ):
+            run_hardware_walk(turned, GaitParameters(), bus)
         bus.close()
         assert emulator.goal_log == []
 
@@ -210,3 +233,13 @@ def test_status_return_level_0_is_refused_with_an_explanation(robot, protocol):
             run_hardware_walk(robot, GaitParameters(), bus)
         bus.close()
         assert _untouched(emulator)
+
+
+@pytest.mark.parametrize("position", [-28672, -1, 0, 2048, 28672])
+def test_a_state_read_decodes_present_position_as_the_control_table_does(position):
+    # Protocol 1.0's Present Position is signed in multi-turn mode: the state block and a single Read agree
+    from hexgait.hardware.firmware import Firmware1
+
+    item = Firmware1.table.field("present_position")
+    block = item.encode(position) + bytes(Firmware1.table.state_block[1] - item.size)
+    assert Firmware1().decode_state(block).position == item.decode(item.encode(position)) == position

@@ -4,6 +4,7 @@ the protocols; the walker only ever speaks radians, seconds and newton-metres to
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -68,7 +69,18 @@ class DynamixelBackend:
                 + ("" if found else " (is the servo power on, and the baud rate the servos' own?)")
             )
         present = self.servos.to_angles(np.array([found[i].position for i in self.ids]))
-        self.servos.to_ticks(present)  # a leg outside its limits is refused
+        low, high = self.servos.joint_limits[:, 0], self.servos.joint_limits[:, 1]
+        outside = (present < low) | (present > high)
+        if np.any(outside):
+            joint = int(np.argmax(outside))
+            servo_id = self.ids[joint]
+            raise HexgaitError(
+                f"servo {servo_id} ({self.joint_of(servo_id)}) is at {math.degrees(present[joint]):.1f}°, "
+                f"outside its joint limits [{math.degrees(low[joint]):g}, {math.degrees(high[joint]):g}]° (the "
+                "description's joint_limits_deg): move the leg within them by hand, or check its zero_ticks and "
+                "directions; nothing was moved"
+            )
+        self.servos.to_ticks(present)  # and within its servo's tick limits
         return present
 
     def check_goal_ranges(self) -> None:

@@ -247,7 +247,7 @@ class ServoBus:
             raise ServoConfigurationError(
                 f"servo {servo_id} answers Ping but not Read: its Status Return Level (address {level}) is 0, "
                 "under which a servo answers Ping only; the walk needs the answers to Read, Sync Read and Bulk Read: "
-                "set it to 1 or 2 (Dynamixel Wizard); nothing was moved"
+                "set it to 1 or 2 (Dynamixel Wizard)"
             )
         raise BusError(
             f"reading {name} of servo {servo_id} failed {self.retries} times: {self._describe(reply, item.size)}"

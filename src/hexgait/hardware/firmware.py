@@ -109,7 +109,8 @@ class Firmware1(Firmware):
         speed_raw, load_raw = int.from_bytes(block[2:4], "little"), int.from_bytes(block[4:6], "little")
         speed = (speed_raw & 1023) * mx106.SPEED_UNIT_P1 * (-1 if speed_raw & 1024 else 1)
         load = (load_raw & 1023) / mx106.LOAD_FULL_SCALE_P1 * (-1 if load_raw & 1024 else 1)
-        return StateReading(int.from_bytes(block[0:2], "little"), speed, load, block[7])
+        position = self.table.field("present_position").decode(block[0:2])  # signed: negative in multi-turn mode
+        return StateReading(position, speed, load, block[7])
 
     def torque(self, load: float, servo: Servo) -> float:
         return load * servo.stall_torque  # Present Load is a share of the maximum (stall) torque

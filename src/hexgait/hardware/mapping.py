@@ -63,7 +63,7 @@ class ServoMap:
             low, high = self.tick_limits[joint]
             raise TargetRefused(
                 f"joint {JOINTS[joint]} (servo {self.ids[joint]}): target {value} ticks is outside its limits "
-                f"[{low}, {high}]; nothing was sent"
+                f"[{low}, {high}]; it was not sent"
             )
         return ticks
 

@@ -19,12 +19,14 @@ whatever happens (docs/hardware.md).
    alarm (overload, overheating, input voltage) already raised. Return Delay Time is set to 0 where it is not.
 4. The legs move slowly (``homing_speed``) in a straight line in joint space from wherever they are to the standing
    stance (where a closed-loop controller's robot then stands still for :data:`SETTLE_TIME`, as in the simulation,
-   since it senses from the first tick), then the gait runs: one Sync Write of all 24 goal positions per tick, tick k
-   at k / rate on an absolute schedule; the state (position, speed, load) and the alarms its status packets carry
-   read back every ``read_every`` ticks (an open-loop controller's after the goals, a closed-loop one's before).
+   since it senses from the first tick; the alarms are read once a second meanwhile), then the gait runs: one Sync
+   Write of all 24 goal positions per tick, tick k at k / rate on an absolute schedule; the state (position, speed,
+   load) and the alarms its status packets carry read back every ``read_every`` ticks (an open-loop controller's
+   after the goals, a closed-loop one's before).
 5. The deadline: a tick that cannot leave within half a period of its moment (25 ms at 20 Hz) stops the walk, with
-   the measured period. The schedule being absolute, the same rule bounds a rolling overrun: a loop x % slower than
-   its rate is 50 % late after 50 / x ticks (10 %: 5 ticks, 0.25 s at 20 Hz).
+   the measured period; a closed loop's goals are checked as they leave, after the read and the controller's step.
+   The schedule being absolute, the same rule bounds a rolling overrun: a loop x % slower than its rate is 50 %
+   late after 50 / x ticks (10 %: 5 ticks, 0.25 s at 20 Hz).
 6. Every path out — the end of the gait, a signal, a fault, any exception at all — leaves the servos in the
    ``on_exit`` state once a goal was sent: ``hold`` (torque on at the last goals) or ``release`` (Torque Enable 0),
    verified by reading Torque Enable back, and says so: "servos released (torque off, verified on all 24)", or what
@@ -63,6 +65,7 @@ from hexgait.settings import DEFAULT_SETTLE_TIME
 ON_EXIT = ("hold", "release")
 DEFAULT_HOMING_SPEED = 0.3  # rad/s of the fastest joint while moving to the stance
 SETTLE_TIME = DEFAULT_SETTLE_TIME  # s a closed-loop controller's robot stands in the stance before the gait
+MAX_LATE_BUDGET = 5.0  # s: the reply wait of a state read is a period plus the late budget
 LATE_BUDGET = 0.5  # periods a tick may leave after its moment, by default, before the walk is stopped
 _PACE_READS = 3  # state reads timed at start-up; the fastest must fit in a period
 _BYTES_PER_TICK = 1024  # the log of a tick: 24 targets, goal ticks, angles, speeds and torques (an estimate)
@@ -145,8 +148,11 @@ def check_walk(
         )
     if not 0 < homing_speed <= robot.servo.speed_limit:
         raise HexgaitError(f"homing speed {homing_speed} rad/s: must be in (0, {robot.servo.speed_limit:.3f}]")
-    if late_budget is not None and not late_budget > 0:
-        raise HexgaitError(f"late budget {late_budget} s: must be > 0")
+    if late_budget is not None and not 0 < late_budget <= MAX_LATE_BUDGET:
+        raise HexgaitError(
+            f"late budget {late_budget * 1000:g} ms: must be in (0, {MAX_LATE_BUDGET * 1000:g}] ms (a longer one "
+            "would stretch every state read as much)"
+        )
     if not isinstance(controller, OpenLoopController) and read_every != 1:
         raise HexgaitError(f"read every {read_every} ticks: a closed-loop controller reads the state every tick")
     if cycles < 1:
@@ -348,11 +354,14 @@ class _Walk:
         schedule = _Schedule(self.period, self.late_budget, "while moving to the standing stance")
         if not isinstance(self.controller, OpenLoopController):  # it senses from tick 0: the robot must be still
             path = np.vstack([path, np.repeat(path[-1:], round(SETTLE_TIME * self.gait.rate), axis=0)])
+        alarms_every = max(1, math.floor(self.gait.rate))  # the alarms read at least once a second, as while walking
         for k, ticks in enumerate(path):
             if self.stop.requested:
                 return "signal"
             schedule.wait(k)
             self.backend.send(ticks)
+            if k % alarms_every == alarms_every - 1:
+                self._raise_alarms(self.backend.read(self.reply_wait))
         return self._gait()
 
     def _check_start(self) -> np.ndarray:
@@ -409,26 +418,32 @@ class _Walk:
                 ticks = self.backend.target_ticks(command.q.reshape(24))
                 t = schedule.wait(tick)
                 self.backend.send(ticks)
+                self.log.sent(tick, t, command, ticks)
                 if tick % self.read_every == 0:
                     self._read(tick)
             else:  # closed loop: the state read on the tick, the targets it leads to checked and sent at once
-                t = schedule.wait(tick)
+                schedule.wait(tick)
                 state = self._read(tick)
                 command = self.controller.step(
                     Observation(tick, tick * self.period, *(x.reshape(6, 4) for x in (state.q, state.omega, state.tau)))
                 )  # no foot sensors, no IMU
                 ticks = self.backend.target_ticks(command.q.reshape(24))  # joint and tick limits: refused, not clamped
+                t = schedule.leave(tick)  # the read and the step count against the deadline: checked as the goals leave
                 self.backend.send(ticks)
-            self.log.sent(tick, t, command, ticks)
+                self.log.sent(tick, t, command, ticks)
         return "finished"
 
     def _read(self, tick: int) -> JointState:
         """The state read at ``tick`` and logged; an alarm in it stops the walk."""
         state = self.backend.read(self.reply_wait)
         self.log.read(tick, state)
+        self._raise_alarms(state)
+        return state
+
+    def _raise_alarms(self, state: JointState) -> None:
+        """An alarm in a state read stops the walk."""
         if state.alarms:
             raise BusError(f"servo alarm: {self._alarm_text(state.alarms)}")
-        return state
 
     def _alarm_text(self, raised: dict[int, list[str]]) -> str:
         return "; ".join(f"{i} ({self.backend.joint_of(i)}): {', '.join(names)}" for i, names in raised.items())
@@ -530,6 +545,15 @@ class _Schedule:
         if now - due > self.budget:
             raise DeadlineMissed(self._missed(tick, now, now - due))
         self.recent.append(now)
+        return now - self.started
+
+    def leave(self, tick: int) -> float:
+        """Check, as tick's goals are about to leave after the work done since its moment (a state read, a
+        controller's step), that they are within the budget; the time they leave, s since the first tick."""
+        due = self.started + tick * self.period
+        now = time.perf_counter()
+        if now - due > self.budget:
+            raise DeadlineMissed(self._missed(tick, now, now - due))
         return now - self.started
 
     def _missed(self, tick: int, now: float, late: float) -> str:
