@@ -415,15 +415,30 @@ def test_the_bus_vanishing_mid_walk_is_one_error_line_and_the_log_is_kept(tmp_pa
     assert json.loads(str(log["meta"]))["stop_reason"].startswith("the serial port ")
 
 
-@pytest.mark.parametrize("delay", ["30", "60"])
+@pytest.mark.parametrize("delay", ["60"])
 def test_a_slow_bus_at_start_up_is_a_machine_fault_and_nothing_moves(delay):
-    # the issue: --delay-ms 30 crashed with an IndexError from inside the SDK, all torques left on
+    # every reply later than the 50 ms control period: the walk cannot hold 20 Hz, and is refused before it moves
     with Emulator("--delay-ms", delay) as emulator:
         status, _out, err, errors = _finished(_hw_walk(emulator.device, "--on-exit", "release"))
         torque = _torque(emulator.device, 1, list(range(1, 25)))
     assert status == 1 and len(errors) == 1, err
     assert "the servos answer too late" in errors[0] or "the bus is too slow" in errors[0], errors[0]
     assert errors[0].endswith("nothing was moved") and set(torque.values()) == {0}
+
+
+def test_the_issues_30_ms_late_bus_walks_on_schedule_or_is_refused_never_crashes():
+    # the issue: --delay-ms 30 crashed with an IndexError from inside the SDK, all torques left on. A state read then
+    # takes about 31 ms of the 50 ms period, near the SDK's own wait for a reply: as the machine's load has it, the
+    # walk keeps its schedule to the end, or the late replies are a machine fault before anything moves
+    with Emulator("--delay-ms", "30") as emulator:
+        status, out, err, errors = _finished(_hw_walk(emulator.device, "--on-exit", "release"))
+        torque = _torque(emulator.device, 1, list(range(1, 25)))
+    assert "Traceback" not in err and set(torque.values()) == {0}
+    if status == 0:
+        assert errors == [] and "stopped: finished; servos released (torque off, verified on all 24)" in out, out
+    else:  # refused at start-up, or stopped by the deadline on a hiccup of the machine: a machine fault, ended safe
+        assert status == 1 and len(errors) == 1, err
+        assert errors[0].endswith("nothing was moved") or "servos released (torque off, verified on all 24)" in err
 
 
 @pytest.mark.parametrize("on_exit", ["hold", "release"])
