@@ -247,6 +247,19 @@ def _canvas(page):
     return iio.imread(io.BytesIO(page.locator("canvas").first.screenshot()))[..., :3].astype(float)
 
 
+def _settled_canvas(page, tries=20):
+    """The canvas once two captures 0.5 s apart agree: software WebGL on a busy machine may still be drawing the
+    first frames (the scene, its shadows) seconds after the page loaded."""
+    last = _canvas(page)
+    for _ in range(tries):
+        page.wait_for_timeout(500)
+        now = _canvas(page)
+        if np.abs(now - last).mean() < 0.01:
+            return now
+        last = now
+    return last
+
+
 def _open(playwright, url, tmp_path):
     manager = playwright.sync_playwright().start()
     context = manager.chromium.launch_persistent_context(
@@ -287,7 +300,7 @@ def test_the_served_viewer_in_a_browser(recording_file, tmp_path):
     server.show(frames, summary=recording_summary(walk))
     manager, context, page = _open(playwright, server.url, tmp_path)
     try:
-        before = _canvas(page)
+        before = _settled_canvas(page)
         _assert_a_picture(before)
         page.wait_for_timeout(500)
         still = np.abs(_canvas(page) - before).mean()  # paused: the picture holds
@@ -312,7 +325,7 @@ def test_the_shared_page_in_a_browser_without_a_server(recording_file, tmp_path)
     manager, context, page = _open(playwright, page_file.as_uri(), tmp_path)
     try:
         _scrub(page, 0.1)  # scrubbing pauses the player
-        before = _canvas(page)
+        before = _settled_canvas(page)
         _assert_a_picture(before)
         page.wait_for_timeout(500)
         still = np.abs(_canvas(page) - before).mean()
