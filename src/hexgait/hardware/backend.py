@@ -69,14 +69,13 @@ class DynamixelBackend:
                 + ("" if found else " (is the servo power on, and the baud rate the servos' own?)")
             )
         present = self.servos.to_angles(np.array([found[i].position for i in self.ids]))
-        low, high = self.servos.joint_limits[:, 0], self.servos.joint_limits[:, 1]
-        outside = (present < low) | (present > high)
-        if np.any(outside):
-            joint = int(np.argmax(outside))
+        joint = self.servos.outside_joint_limits(present)
+        if joint is not None:
+            low, high = self.servos.joint_limits[joint]
             servo_id = self.ids[joint]
             raise HexgaitError(
                 f"servo {servo_id} ({self.joint_of(servo_id)}) is at {math.degrees(present[joint]):.1f}°, "
-                f"outside its joint limits [{math.degrees(low[joint]):g}, {math.degrees(high[joint]):g}]° (the "
+                f"outside its joint limits [{math.degrees(low):g}, {math.degrees(high):g}]° (the "
                 "description's joint_limits_deg): move the leg within them by hand, or check its zero_ticks and "
                 "directions; nothing was moved"
             )

@@ -38,15 +38,19 @@ class ServoMap:
             joint_limits=robot.joint_limits().reshape(24, 2),
         )
 
+    def outside_joint_limits(self, q: np.ndarray) -> int | None:
+        """The first joint of (24,) angles (rad) not a finite angle within its joint's limits; None if all are."""
+        outside = ~(np.isfinite(q) & (q >= self.joint_limits[:, 0]) & (q <= self.joint_limits[:, 1]))
+        return int(np.argmax(outside)) if np.any(outside) else None
+
     def targets(self, q: np.ndarray) -> np.ndarray:
         """Goal ticks for one tick's joint targets (24,) rad, checked first: a target that is not a finite angle
         within its joint's limits (the description's ``joint_limits_deg``) is refused, never clamped, and so is one
         outside its servo's tick limits (:meth:`to_ticks`)."""
         q = np.asarray(q, dtype=float)
         low, high = self.joint_limits[:, 0], self.joint_limits[:, 1]
-        outside = ~(np.isfinite(q) & (q >= low) & (q <= high))
-        if np.any(outside):
-            joint = int(np.argmax(outside))
+        joint = self.outside_joint_limits(q)
+        if joint is not None:
             raise TargetRefused(
                 f"joint {JOINTS[joint]} (servo {self.ids[joint]}): target {q[joint]:.4f} rad is outside its joint "
                 f"limits [{low[joint]:.4f}, {high[joint]:.4f}] rad; it was not sent"

@@ -537,15 +537,12 @@ class _Schedule:
 
     def wait(self, tick: int) -> float:
         """Sleep until tick's moment; the time it leaves, s since the first tick."""
-        due = self.started + tick * self.period
-        delay = due - time.perf_counter()
+        delay = self.started + tick * self.period - time.perf_counter()
         if delay > 0:
             time.sleep(delay)
-        now = time.perf_counter()
-        if now - due > self.budget:
-            raise DeadlineMissed(self._missed(tick, now, now - due))
-        self.recent.append(now)
-        return now - self.started
+        t = self.leave(tick)
+        self.recent.append(self.started + t)
+        return t
 
     def leave(self, tick: int) -> float:
         """Check, as tick's goals are about to leave after the work done since its moment (a state read, a
