@@ -271,15 +271,20 @@ def test_the_sdk_tripping_over_a_short_reply_is_a_corrupt_reply_not_a_crash(robo
     # dynamixel-sdk indexes a status packet shorter than it expects and raises IndexError (the issue's crash)
     with BusEmulator(_ids(robot), protocol) as emulator:
         bus = ServoBus(emulator.device, protocol, retries=3)
-        read_rx = bus.packet.readRx
-        state_length = bus.table.state_block[1]
+        group_read_tx, status_rx = bus.firmware.group_read_tx, bus.firmware.status_rx
+        asked = []  # the length of each group read
 
-        def short(port, servo_id, length):
-            if length == state_length and len(emulator.goal_log) > 15:
+        def asking(sdk, packet, port, ids, address, length):
+            asked.append(length)
+            return group_read_tx(sdk, packet, port, ids, address, length)
+
+        def short(sdk, packet, port, servo_id):
+            if asked[-1:] == [bus.table.state_block[1]] and len(emulator.goal_log) > 15:
                 return [][0]
-            return read_rx(port, servo_id, length)
+            return status_rx(sdk, packet, port, servo_id)
 
-        monkeypatch.setattr(bus.packet, "readRx", short)
+        monkeypatch.setattr(bus.firmware, "group_read_tx", asking)
+        monkeypatch.setattr(bus.firmware, "status_rx", short)
         with pytest.raises(
             WalkFault,
             match=r"^reading the servos' state failed 3 times \(\[TxRxResult\] "
@@ -289,6 +294,25 @@ def test_the_sdk_tripping_over_a_short_reply_is_a_corrupt_reply_not_a_crash(robo
         bus.close()
         assert str(fault.value).endswith(_told("hold", verified=True))
         assert set(_torque(emulator.device, protocol, _ids(robot)).values()) == {1}
+
+
+@pytest.mark.parametrize("protocol", [1, 2])
+def test_a_late_reply_to_a_longer_read_is_not_taken_for_the_answer(robot, protocol):
+    # the CI's 30 ms bus: replies to a state read still on their way when the release was read back passed, cut to
+    # one byte by the SDK, for Torque Enable: "torque still on", read from Present Position's low byte. Here the
+    # late replies are to a read from Model Number on, whose low byte is not 0 in either firmware.
+    ids = _ids(robot)
+    with BusEmulator(ids, protocol, Faults(delay=0.03)) as emulator:
+        bus = ServoBus(emulator.device, protocol, retries=RETRIES)
+        try:
+            bus.set_torque(ids, False)
+            model = bus.table.field("model_number")
+            assert bus.firmware.group_read_tx(bus.sdk, bus.packet, bus.port, ids, model.address, 4) == 0
+            bus.port.is_using = False  # its replies are left to come in late, after the next request has gone out
+            torque = bus.torque(ids, wait=0.5)
+        finally:
+            bus.close()
+    assert torque == dict.fromkeys(ids, False)
 
 
 # --- signals: in-process emulator ---------------------------------------------------------------------------------

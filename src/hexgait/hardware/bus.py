@@ -108,7 +108,8 @@ class ServoBus:
     After an exchange that failed, the next one waits first as long as the SDK waits for a reply: a late answer to the
     failed one arrives meanwhile and is flushed (and counted) instead of passing for the answer to the next, which the
     SDK would take it for if it came from the same servo — it matches replies by ID alone and cuts their data to the
-    length it asked for."""
+    length it asked for. Replies are therefore taken whole (:meth:`Firmware.status_rx`): one whose data is not as long
+    as asked is a late reply to another request, refused and asked again."""
 
     def __init__(self, port: str, protocol: int = 1, baud: int = DEFAULT_BAUD, retries: int = DEFAULT_RETRIES) -> None:
         if not BAUD_RANGE[0] <= baud <= BAUD_RANGE[1]:
@@ -225,8 +226,10 @@ class ServoBus:
     # --- reads --------------------------------------------------------------------------------------------------
 
     def _read_once(self, servo_id: int, address: int, length: int) -> _Reply:
-        data, result, error = self.packet.readTxRx(self.port, servo_id, address, length)
-        return _Reply(result, error, bytes(data))
+        result = self.packet.readTx(self.port, servo_id, address, length)
+        if result != self.sdk.COMM_SUCCESS:
+            return _Reply(result)
+        return _Reply(*self.firmware.status_rx(self.sdk, self.packet, self.port, servo_id))
 
     def read(self, servo_id: int, name: str) -> int:
         """One control table item of one servo. :class:`BusError` when no valid answer comes in the retries;
@@ -264,8 +267,7 @@ class ServoBus:
             self.port.setPacketTimeoutMillis(max(self.port.packet_timeout, wait * 1000.0))
         replies = {}
         for servo_id in ids:
-            data, result, error = self.packet.readRx(self.port, servo_id, length)
-            replies[servo_id] = _Reply(result, error, bytes(data))
+            replies[servo_id] = _Reply(*self.firmware.status_rx(self.sdk, self.packet, self.port, servo_id))
         return replies
 
     def _group_read(

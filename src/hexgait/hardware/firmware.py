@@ -1,8 +1,8 @@
 """What differs between the MX-106's two firmwares for the driver, one class each: firmware 1.0 speaks Protocol 1.0,
 firmware 2.0 Protocol 2.0. Their control tables, which status error bits report alarms rather than refusals, how the
-state block decodes, what the load reading means in N·m, how a servo is pinged, how a group of servos is read, and
-which modes follow Goal Position within which limits. The bus and the walker ask the firmware; they never test the
-protocol number.
+state block decodes, what the load reading means in N·m, how a servo is pinged, how a group of servos is read, how
+a status packet's data is taken, and which modes follow Goal Position within which limits. The bus and the walker ask
+the firmware; they never test the protocol number.
 """
 
 from __future__ import annotations
@@ -66,6 +66,29 @@ class Firmware(ABC):
     def group_read_tx(self, sdk: Any, packet: Any, port: Any, ids: list[int], address: int, length: int) -> int:
         """Send the one instruction that asks every servo of ``ids`` for the same block; the SDK's result."""
 
+    def status_rx(self, sdk: Any, packet: Any, port: Any, servo_id: int) -> tuple[int, int, bytes]:
+        """(SDK result, status error byte, data) of the next status packet from ``servo_id``, packets from other
+        servos skipped as the SDK's ``readRx`` does. The data is the packet's whole parameter field: the SDK cuts it
+        to the length asked for, so that a late reply to an earlier, longer request would pass for the answer."""
+        while True:
+            received, result = self._rx_packet(packet, port)
+            if result != sdk.COMM_SUCCESS or received[self._id_at] == servo_id:
+                break
+        if result != sdk.COMM_SUCCESS:
+            return result, 0, b""
+        return result, received[self._error_at], self._parameters(received)
+
+    _id_at: ClassVar[int]  # the ID's index in a status packet
+    _error_at: ClassVar[int]  # the error byte's index
+
+    @abstractmethod
+    def _rx_packet(self, packet: Any, port: Any) -> tuple[list[int], int]:
+        """The SDK's own reception of one status packet: (its bytes, the SDK result)."""
+
+    @abstractmethod
+    def _parameters(self, received: list[int]) -> bytes:
+        """The parameter field of a status packet, as long as its length field says."""
+
     @abstractmethod
     def decode_state(self, block: bytes) -> StateReading:
         """The state block (:attr:`ControlTable.state_block`) of one servo."""
@@ -103,6 +126,15 @@ class Firmware1(Firmware):
         # bulkReadTx in dynamixel-sdk 3.8 and 4.x. The replies are taken one by one, keeping each error byte.
         param = [byte for servo_id in ids for byte in (length, servo_id, address)]
         return int(packet.bulkReadTx(port, param, len(param)))
+
+    _id_at, _error_at = 2, 4  # FF FF ID LENGTH ERROR PARAMETERS… CHECKSUM
+
+    def _rx_packet(self, packet: Any, port: Any) -> tuple[list[int], int]:
+        received, result = packet.rxPacket(port)
+        return received, int(result)
+
+    def _parameters(self, received: list[int]) -> bytes:
+        return bytes(received[5 : 5 + received[3] - 2])  # LENGTH counts the error byte and the checksum
 
     def decode_state(self, block: bytes) -> StateReading:
         # position 36, speed 38, load 40, voltage 42, temperature 43; speed and load: 10 bits and a direction bit
@@ -157,6 +189,16 @@ class Firmware2(Firmware):
         for servo_id in ids:
             group.addParam(servo_id)
         return int(group.txPacket())
+
+    _id_at, _error_at = 4, 8  # FF FF FD 00 ID LEN_L LEN_H INSTRUCTION ERROR PARAMETERS… CRC_L CRC_H
+
+    def _rx_packet(self, packet: Any, port: Any) -> tuple[list[int], int]:
+        received, result = packet.rxPacket(port, False)  # byte stuffing removed, the length field amended
+        return received, int(result)
+
+    def _parameters(self, received: list[int]) -> bytes:
+        length = received[5] | received[6] << 8  # counts the instruction, the error byte and the CRC
+        return bytes(received[9 : 9 + length - 4])
 
     def decode_state(self, block: bytes) -> StateReading:
         # current 126, velocity 128, position 132, …, temperature 146
