@@ -15,12 +15,15 @@ can each be switched off (:data:`~hexgait.controllers.reflexes.PIECES`):
   plane; transfer arcs clear the roughness too, and aim that far below the expected ground;
 - ``load_sharing``: an admittance on the stance feet drives each foot's load toward its share of the least-squares
   distribution that balances the body (no idle foot beside an overloaded one), a foot whose tangential-to-normal
-  force ratio nears slipping taking more (forces estimated from the joint torques);
+  force ratio nears slipping taking more (forces estimated from the joint torques); it is three times faster on
+  rough ground than on even ground, where the stance targets already fit the ground;
 - ``stability``: a lift-off waits, the body shifting toward the rest of the support polygon, while the static
-  margin without that leg would be below a minimum.
+  margin without that leg would be below a minimum, or fewer feet than all but one of the schedule's supporting
+  legs would be left loaded.
 
-While one leg searches, or a lift-off waits, the schedule holds: no leg lifts off, the stance feet stand still,
-the transfers under way go on. It uses only an :class:`~hexgait.controllers.base.Observation` — joint angles and
+While one leg searches, the schedule holds: no leg lifts off, the stance feet stand still, the transfers under way
+go on. While a lift-off waits, the phases hold but the body walks on: the stance feet keep Eq. 15's motion, so that
+the wait costs no travel. It uses only an :class:`~hexgait.controllers.base.Observation` — joint angles and
 torques, the IMU, the feet's normal forces, or, without foot sensors, their estimate from the torques
 (:mod:`hexgait.kinematics.statics`) — so that it can run on the robot's servo bus too. With every piece switched
 off it walks the fixed gait's targets.
@@ -91,7 +94,10 @@ class ReactiveParameters:
     min_margin           m       0.01     the static margin a lift-off must leave
     shift_speed          m/s     0.02     how fast the body shifts while a lift-off waits
     max_delay            s       0.5      the longest a lift-off waits
-    load_compliance      m/N·s   3e-4     how fast a stance foot moves per newton off its share of the load
+    load_compliance      m/N·s   1e-3     how fast a stance foot moves per newton off its share of the load, on
+                                          ground at least ``rough`` rough
+    even_compliance      m/N·s   3e-4     the same on even ground (roughness 0), linear in between
+    rough                m       0.01     the roughness from which the full ``load_compliance`` applies
     load_deadband        —       0.5      a foot's load within this share of weight / 6 of its share is left alone
     load_ratio           —       0.4      tangential-to-normal ratio above which a foot takes more load
     ===================  ======  =======  ========================================================================
@@ -114,7 +120,9 @@ class ReactiveParameters:
     min_margin: float = 0.01
     shift_speed: float = 0.02
     max_delay: float = 0.5
-    load_compliance: float = 3e-4
+    load_compliance: float = 1e-3
+    even_compliance: float = 3e-4
+    rough: float = 0.01
     load_deadband: float = 0.5
     load_ratio: float = 0.4
 
@@ -170,6 +178,8 @@ class ReactiveGait(Controller):
         p = self.parameters
         self.detector = ContactDetector(p.touchdown_share * leg_weight, p.liftoff_share * leg_weight)
         self.deadband = p.load_deadband * leg_weight
+        # the feet a lift-off must leave loaded: all but one of the schedule's supporting legs, three at least
+        self.min_loaded = max(3, round(6 * gait.pattern.duty_factor) - 1)
         self.reset()
 
     def on(self, piece: str) -> bool:
@@ -351,7 +361,9 @@ class ReactiveGait(Controller):
             share *= normal.sum() / max(float(share.sum()), 1e-9)
         error = normal - share
         error -= np.clip(error, -self.deadband, self.deadband)
-        rise = self.parameters.load_compliance / self.gait.rate * error
+        p = self.parameters
+        compliance = p.even_compliance + (p.load_compliance - p.even_compliance) * min(1.0, self.roughness / p.rough)
+        rise = compliance / self.gait.rate * error
         self.feet[support] += rise[:, None] * (senses.tilt.T @ up)
 
     # Targets.
@@ -385,7 +397,6 @@ class ReactiveGait(Controller):
             or any(self.mode[leg] != SUPPORT for leg in due)
         )
         waiting = bool(due) and not blocked and self.on("stability") and self._lift_off_waits(due, senses)
-        paused = bool(due) and (blocked or waiting)
         self.delay = self.delay + 1 if waiting else 0
         if self.delay == 1:
             self.counts["liftoff_delayed"] += 1
@@ -396,15 +407,16 @@ class ReactiveGait(Controller):
         for leg in range(6):
             if self.mode[leg] == SEARCH:
                 self._lower(leg)
-        if paused:
-            return
-        self.phase = np.mod(self.phase + 1, g.ticks_per_cycle)
-        for leg in range(6):
+        if due and blocked:
+            return  # a search under way holds everything
+        if not waiting:
+            self.phase = np.mod(self.phase + 1, g.ticks_per_cycle)
+        for leg in range(6):  # a lift-off that waits holds the phases, not the body: the stance goes on
             if self.mode[leg] == TRANSFER or leg in arrived:
                 continue
             # Eq. 15; a searching foot keeps pace with the ground it is about to meet.
             self.feet[leg] = self.generator.support.step(self.feet[leg])
-            if self.mode[leg] == SUPPORT and self.phase[leg] == 0:
+            if self.mode[leg] == SUPPORT and self.phase[leg] == 0 and not waiting:
                 self._lift_off(leg)
 
     def _lift_off_waits(self, due: list[int], senses: _Senses) -> bool:
@@ -419,7 +431,8 @@ class ReactiveGait(Controller):
         ]  # a foot that ends its arc this tick meets the ground before a lift-off would take effect
         if arriving:
             feet = np.concatenate([feet, (np.array(arriving) @ senses.tilt.T)[:, :2]])
-        if len(feet) >= 3 and stability_margin(senses.com[:2], feet) >= self.parameters.min_margin:
+        enough = len(feet) >= self.min_loaded
+        if enough and stability_margin(senses.com[:2], feet) >= self.parameters.min_margin:
             return False
         if len(feet) >= 3:
             self._shift_body(feet.mean(axis=0) - senses.com[:2], senses)
