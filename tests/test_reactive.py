@@ -15,7 +15,7 @@ from hexgait.controllers.reactive import SEARCH, SUPPORT, TRANSFER, ReactiveGait
 from hexgait.controllers.reflexes import PIECES, disabled_text, parse_disabled
 from hexgait.controllers.registry import make_controller
 from hexgait.errors import HexgaitError
-from hexgait.gait import GaitParameters, named_pattern
+from hexgait.gait import GaitParameters, named_pattern, stability_margin
 
 RR = 5  # the rear right leg: the wave gait's first transfer, from tick 0 to 20
 LOAD = 10.0  # N on a foot on the ground
@@ -125,6 +125,51 @@ def test_a_lift_off_waits_while_the_support_left_would_not_hold_the_body(robot):
     assert controller.events()["liftoff_delayed"] >= 1
     scheduled = 19  # the step after which RM is in transfer in the fixed gait
     assert modes[scheduled][rm] == SUPPORT and TRANSFER in [m[rm] for m in modes[scheduled:]]
+
+
+def test_a_lift_off_waits_for_all_but_one_of_the_supporting_feet_loaded(robot):
+    gait = GaitParameters()
+    controller = ReactiveGait(robot, gait, ISOLATED | {"searching"})
+    rm, unloaded = 4, (0, 2)  # LF and LR carry nothing: without RM, LM, RF and RR hold the body with a wide margin
+    feet = controller.generator.home[[1, 3, 5], :2]
+    assert stability_margin(np.zeros(2), feet) > 5 * ReactiveParameters().min_margin
+    modes = []
+    watch = lambda c: modes.append(list(c.mode))  # noqa: E731
+    drive(controller, 70, lambda leg, foot: -1.0 if leg in unloaded else -gait.body_height, watch)
+    assert controller.min_loaded == 4 and controller.events()["liftoff_delayed"] >= 1
+    assert modes[19][rm] == SUPPORT  # in transfer at this step in the fixed gait
+
+
+def test_a_waiting_lift_off_holds_the_phases_but_the_stance_walks_on(robot):
+    gait = GaitParameters()
+    controller = ReactiveGait(robot, gait, ISOLATED | {"searching"}, ReactiveParameters(shift_speed=0.0))
+    seen = []
+    watch = lambda c: seen.append((c.phase.copy(), c.feet.copy(), c.delay, list(c.mode)))  # noqa: E731
+    drive(controller, 40, lambda leg, foot: -1.0 if leg in (1, 2) else -gait.body_height, watch)
+    waited = [k for k in range(1, len(seen)) if seen[k][2] > 0]
+    assert len(waited) == round(ReactiveParameters().max_delay * gait.rate)  # then the lift-off goes ahead
+    for k in waited:
+        np.testing.assert_array_equal(seen[k][0], seen[k - 1][0])  # the schedule holds
+        stance = [leg for leg in (0, 3, 4, 5) if seen[k][3][leg] == seen[k - 1][3][leg] == SUPPORT]
+        assert len(stance) >= 3
+        step = seen[k][1][stance] - seen[k - 1][1][stance]
+        np.testing.assert_allclose(step[:, 0], -gait.velocity[0] / gait.rate, atol=1e-12)  # Eq. 15 goes on
+
+
+def test_load_sharing_is_faster_on_rough_ground_than_on_even_ground(robot):
+    gait = GaitParameters()
+    rises = []
+    for roughness in (0.0, ReactiveParameters().rough):
+        controller = ReactiveGait(robot, gait, frozenset(PIECES) - {"load_sharing"})
+        controller.roughness = roughness
+        before = controller.feet.copy()
+        q = controller.stance().q
+        normal = np.array([20.0, 0.0, 10.0, 10.0, 10.0, 0.0])  # LF overloaded, LM idle, RR in transfer
+        zeros = np.zeros((6, 4))
+        controller.step(Observation(0, 0.0, q, zeros, zeros, normal, np.array([1.0, 0, 0, 0])))
+        rises.append(controller.feet[1, 2] - before[1, 2] - (controller.feet[4, 2] - before[4, 2]))
+    p = ReactiveParameters()
+    assert rises[0] < 0.0 and rises[1] == pytest.approx(rises[0] * p.load_compliance / p.even_compliance, rel=1e-9)
 
 
 def test_the_reflex_counts_start_again_at_reset(robot):
