@@ -18,6 +18,7 @@ import pytest
 
 pytest.importorskip("dynamixel_sdk")
 
+from emulated_bus import RETRIES, servo_ids
 from hexgait.controllers.fixed import FixedGait
 from hexgait.controllers.reflexes import EVENTS
 from hexgait.errors import HexgaitError
@@ -36,24 +37,11 @@ from hexgait.replay import read_recording
 from hexgait.scenario import gait_parameters, walk_settings
 from hexgait.walk import simulate_walk
 
+pytestmark = pytest.mark.usefixtures("prompt_emulator")
+
 CALM = 2.0  # s the simulation may trail the host clock, or a tick its moment: a busy test machine is not a slow one
-RETRIES = 5  # a loaded machine answers late now and then
 FAST_GAIT = {"cycle_time": 1.2, "speed": 0.04}  # 2 cycles: 2.4 s of gait, in real time
 STAND = 1.5  # s for the servos to lift the robot from its belly to the stance
-
-
-@pytest.fixture(autouse=True)
-def _prompt_emulator():
-    """The SDK waits for a reply in a busy loop, and the in-process emulator's and physics' threads need the GIL:
-    hand it over every 0.5 ms instead of 5 ms, as `hexgait hw emulate` does."""
-    interval = sys.getswitchinterval()
-    sys.setswitchinterval(0.0005)
-    yield
-    sys.setswitchinterval(interval)
-
-
-def _ids(robot):
-    return [i for leg in robot.legs for i in leg.servo_ids]
 
 
 class _Bench:
@@ -63,7 +51,7 @@ class _Bench:
         self.robot = robot
         self.stance = FixedGait(robot, GaitParameters()).stance().q.ravel()
         self.world = RealTimeRobot(robot, walk_settings({"servo": "mx106"}), CALM, record=True).start()
-        self.emulator = BusEmulator(_ids(robot), protocol, body=Body(robot, self.world)).start()
+        self.emulator = BusEmulator(servo_ids(robot), protocol, body=Body(robot, self.world)).start()
         self.bus = ServoBus(self.emulator.device, protocol, retries=RETRIES)
         self.backend = DynamixelBackend(robot, self.bus)
         self.stopped = False
@@ -122,7 +110,7 @@ def test_torque_off_makes_the_simulated_robot_lose_its_stance(bench):
 
 def test_the_servos_report_the_simulated_joints_in_their_protocol_units(bench):
     bench.stand()
-    ids = _ids(bench.robot)
+    ids = servo_ids(bench.robot)
     before = np.array([bench.world.state(k) for k in range(24)])
     read = bench.backend.read(wait=0.5)
     after = np.array([bench.world.state(k) for k in range(24)])
@@ -144,7 +132,7 @@ def test_the_servos_report_the_simulated_joints_in_their_protocol_units(bench):
 def test_a_torque_limit_written_over_the_bus_caps_the_simulated_torque(bench):
     bench.stand()
     loaded = int(np.argmax([abs(bench.world.state(k)[2]) for k in range(24)]))
-    servo_id = _ids(bench.robot)[loaded]
+    servo_id = servo_ids(bench.robot)[loaded]
     full = abs(bench.world.state(loaded)[2])
     if bench.bus.protocol == 1:  # Torque Limit: a share of the maximum (stall) torque, 1,023 at 100 %
         units = 40
@@ -170,7 +158,7 @@ def test_a_torque_limit_written_over_the_bus_caps_the_simulated_torque(bench):
 def test_a_profile_speed_slows_the_simulated_joint(robot, protocol, item, units, rpm_per_unit):
     bench = _Bench(robot, protocol)
     bench.stand()
-    coxa, servo_id = 0, _ids(robot)[0]  # a coxa swings horizontally: its load is small
+    coxa, servo_id = 0, servo_ids(robot)[0]  # a coxa swings horizontally: its load is small
     start = bench.world.state(coxa)[0]
     speed = units * rpm_per_unit * 2 * np.pi / 60  # rad/s
     bench.bus.sync_write(item, {servo_id: units})
@@ -189,7 +177,7 @@ def test_a_bus_too_slow_for_the_rate_is_refused_before_anything_moves(robot):
     # at 57,600 bit/s a state read (Protocol 1.0: a Bulk Read of 7 + 3 × 24 bytes, 24 replies of 6 + 8 bytes) is
     # 415 bytes, 72 ms on the wire: more than a 20 Hz period, and no host can make it shorter
     wire = (7 + 3 * 24 + 24 * (6 + 8)) * 10 / 57600
-    with BusEmulator(_ids(robot), 1, baud=57600) as emulator:
+    with BusEmulator(servo_ids(robot), 1, baud=57600) as emulator:
         bus = ServoBus(emulator.device, 1, retries=RETRIES)
         with pytest.raises(
             WalkFault, match=r"^the bus is too slow for 20 Hz: reading the state .* takes (\d+) ms"

@@ -3,6 +3,7 @@ exceptions, a bus that vanishes — each ends in the requested on-exit state, re
 one line. End to end through ROBOTIS's SDK: against the in-process emulator, and for the command line and the
 vanishing bus against `hexgait hw emulate` in a process of its own."""
 
+import contextlib
 import json
 import os
 import signal
@@ -16,6 +17,7 @@ import pytest
 
 pytest.importorskip("dynamixel_sdk")
 
+from emulated_bus import FAST_HOMING, RETRIES, servo_ids
 from hexgait.controllers.base import Command, Controller
 from hexgait.controllers.fixed import FixedGait
 from hexgait.gait import GaitParameters
@@ -24,25 +26,11 @@ from hexgait.hardware.emulator import BusEmulator, Faults
 from hexgait.hardware.mapping import ServoMap
 from hexgait.hardware.walker import DeadlineMissed, WalkFault, run_hardware_walk
 
-FAST_HOMING = 4.0  # rad/s: the emulated legs need not be spared
+pytestmark = pytest.mark.usefixtures("prompt_emulator")
+
 CALM = 0.5  # s a tick may be late where the deadline is not what is tested: a busy test machine is not a slow bus
-RETRIES = 5  # likewise: a loaded machine answers late now and then
 FAULT_AT = 2.5  # s after the first packet: the start-up checks and homing are over, the gait under way
 GRID = [(protocol, on_exit) for protocol in (1, 2) for on_exit in ("hold", "release")]
-
-
-@pytest.fixture(autouse=True)
-def _prompt_emulator():
-    """The SDK waits for a reply in a busy loop, and the in-process emulator's thread needs the GIL to send it: hand
-    the GIL over every 0.5 ms instead of 5 ms, so that the emulator answers as promptly as servos do."""
-    interval = sys.getswitchinterval()
-    sys.setswitchinterval(0.0005)
-    yield
-    sys.setswitchinterval(interval)
-
-
-def _ids(robot):
-    return [i for leg in robot.legs for i in leg.servo_ids]
 
 
 def _torque(device, protocol, ids):
@@ -88,7 +76,7 @@ def _told(on_exit, verified):
 @pytest.mark.parametrize(("protocol", "on_exit"), GRID)
 def test_corrupt_replies_stop_the_walk_in_the_requested_state(robot, protocol, on_exit):
     # every status packet arrives with a bad checksum or CRC, as on a damaged cable; writes still get through
-    with BusEmulator(_ids(robot), protocol, Faults(corrupt_after=FAULT_AT)) as emulator:
+    with BusEmulator(servo_ids(robot), protocol, Faults(corrupt_after=FAULT_AT)) as emulator:
         with pytest.raises(WalkFault) as fault:
             _walk(robot, emulator, on_exit)
         message = str(fault.value)
@@ -97,27 +85,27 @@ def test_corrupt_replies_stop_the_walk_in_the_requested_state(robot, protocol, o
         assert message.endswith("CUT THE POWER") == (on_exit == "release")
         assert 0 < len(fault.value.log.t) < 120  # the log until the stop
         emulator.faults.corrupt_after = None  # the cable mended: what did the servos keep?
-        assert set(_torque(emulator.device, protocol, _ids(robot)).values()) == {_wanted(on_exit)}
+        assert set(_torque(emulator.device, protocol, servo_ids(robot)).values()) == {_wanted(on_exit)}
 
 
 @pytest.mark.parametrize(("protocol", "on_exit"), [(1, "hold"), (2, "release")])
 def test_a_bus_gone_silent_stops_the_walk_in_the_requested_state(robot, protocol, on_exit):
-    with BusEmulator(_ids(robot), protocol, Faults(silent_after=FAULT_AT)) as emulator:
+    with BusEmulator(servo_ids(robot), protocol, Faults(silent_after=FAULT_AT)) as emulator:
         started = time.monotonic()
         with pytest.raises(WalkFault, match="There is no status packet") as fault:
             _walk(robot, emulator, on_exit)
         assert time.monotonic() - started < 30.0  # bounded retries, not a hang
         assert _told(on_exit, verified=False) in str(fault.value)
         emulator.faults.silent_after = None
-        assert set(_torque(emulator.device, protocol, _ids(robot)).values()) == {_wanted(on_exit)}
+        assert set(_torque(emulator.device, protocol, servo_ids(robot)).values()) == {_wanted(on_exit)}
 
 
 @pytest.mark.parametrize(("protocol", "on_exit"), GRID)
 def test_an_overload_during_the_walk_stops_it_in_the_requested_state(robot, protocol, on_exit):
-    with BusEmulator(_ids(robot), protocol, Faults(overload={3: FAULT_AT})) as emulator:
+    with BusEmulator(servo_ids(robot), protocol, Faults(overload={3: FAULT_AT})) as emulator:
         with pytest.raises(WalkFault, match=r"^servo alarm: 3 \(LF_tibia\): overload; the walk stopped at tick") as f:
             _walk(robot, emulator, on_exit)
-        torque = _torque(emulator.device, protocol, _ids(robot))
+        torque = _torque(emulator.device, protocol, servo_ids(robot))
     message = str(f.value)
     if on_exit == "release":
         assert message.endswith(_told("release", verified=True)) and set(torque.values()) == {0}
@@ -130,32 +118,32 @@ def test_an_overload_during_the_walk_stops_it_in_the_requested_state(robot, prot
 
 def test_an_overload_while_moving_to_the_stance_stops_the_homing(robot):
     # homing at 0.3 rad/s takes seconds, the heaviest-loaded phase: its alarms are read at least once a second
-    with BusEmulator(_ids(robot), 1, Faults(overload={3: 1.5})) as emulator:
+    with BusEmulator(servo_ids(robot), 1, Faults(overload={3: 1.5})) as emulator:
         with pytest.raises(
             WalkFault, match=r"^servo alarm: 3 \(LF_tibia\): overload; the walk stopped while moving to the standing"
         ) as f:
             _walk(robot, emulator, "release", homing_speed=0.3)
-        torque = _torque(emulator.device, 1, _ids(robot))
+        torque = _torque(emulator.device, 1, servo_ids(robot))
     assert str(f.value).endswith(_told("release", verified=True)) and set(torque.values()) == {0}
 
 
 @pytest.mark.parametrize(("protocol", "on_exit"), GRID)
 def test_an_overload_before_the_torque_is_on_is_refused_before_anything_moves(robot, protocol, on_exit):
-    with BusEmulator(_ids(robot), protocol, Faults(overload={3: 0.0})) as emulator:
+    with BusEmulator(servo_ids(robot), protocol, Faults(overload={3: 0.0})) as emulator:
         with pytest.raises(
             WalkFault,
             match=r"^servo alarm before the torque was switched on: 3 \(LF_tibia\): overload; nothing was moved$",
         ):
             _walk(robot, emulator, on_exit)
         assert emulator.goal_log == []
-        assert set(_torque(emulator.device, protocol, _ids(robot)).values()) == {0}
+        assert set(_torque(emulator.device, protocol, servo_ids(robot)).values()) == {0}
 
 
 @pytest.mark.parametrize(("protocol", "on_exit"), [(1, "release"), (2, "hold")])
 def test_a_bus_slowing_down_mid_walk_misses_the_deadline_and_stops_the_gait(robot, protocol, on_exit):
     # 0.5 s into the gait every reply comes 70 ms late: a tick lasts longer than the 50 ms period, and the lateness
     # grows until it passes the budget (100 ms here, so that a loaded test machine's own hiccups stay below it)
-    with BusEmulator(_ids(robot), protocol) as emulator:
+    with BusEmulator(servo_ids(robot), protocol) as emulator:
 
         def progress(line):
             if line.startswith("walking"):
@@ -171,7 +159,7 @@ def test_a_bus_slowing_down_mid_walk_misses_the_deadline_and_stops_the_gait(robo
         assert measured > 50.0
         assert message.endswith(_told(on_exit, verified=True))
         emulator.faults.delay = 0.0
-        assert set(_torque(emulator.device, protocol, _ids(robot)).values()) == {_wanted(on_exit)}
+        assert set(_torque(emulator.device, protocol, servo_ids(robot)).values()) == {_wanted(on_exit)}
 
 
 def test_a_bug_of_ours_during_the_walk_is_a_fault_with_the_servos_left_safe(robot, monkeypatch):
@@ -185,7 +173,7 @@ def test_a_bug_of_ours_during_the_walk_is_a_fault_with_the_servos_left_safe(robo
 
     original = ServoBus.read_state
     monkeypatch.setattr(ServoBus, "read_state", broken)
-    with BusEmulator(_ids(robot), 1) as emulator:
+    with BusEmulator(servo_ids(robot), 1) as emulator:
         with pytest.raises(
             WalkFault,
             match=r"^unexpected error \(a bug in hexgait: please report it\): "
@@ -195,7 +183,7 @@ def test_a_bug_of_ours_during_the_walk_is_a_fault_with_the_servos_left_safe(robo
             _walk(robot, emulator, "release")
         assert isinstance(fault.value.__cause__, ZeroDivisionError)
         assert str(fault.value).endswith(_told("release", verified=True))
-        assert set(_torque(emulator.device, 1, _ids(robot)).values()) == {0}
+        assert set(_torque(emulator.device, 1, servo_ids(robot)).values()) == {0}
 
 
 class _Overreaching(Controller):
@@ -223,7 +211,7 @@ class _Overreaching(Controller):
 @pytest.mark.parametrize(("protocol", "on_exit"), [(1, "release"), (2, "hold")])
 def test_a_closed_loop_target_past_a_joint_limit_stops_the_walk_safely_unsent(robot, protocol, on_exit):
     gait = GaitParameters()
-    with BusEmulator(_ids(robot), protocol) as emulator:
+    with BusEmulator(servo_ids(robot), protocol) as emulator:
         with pytest.raises(
             WalkFault,
             match=r"^joint LF_femur \(servo 2\): target .* outside its joint limits .*; it was not sent; "
@@ -234,7 +222,7 @@ def test_a_closed_loop_target_past_a_joint_limit_stops_the_walk_safely_unsent(ro
         assert len(fault.value.log.t) == 5  # ticks 0 to 4 were sent, not the fifth
         past = ServoMap.from_robot(robot).reading(1, robot.joint_limits()[0, 1, 1])
         assert all(goals[2] < past for _t, goals in emulator.goal_log)  # no goal beyond the limit reached the bus
-        assert set(_torque(emulator.device, protocol, _ids(robot)).values()) == {_wanted(on_exit)}
+        assert set(_torque(emulator.device, protocol, servo_ids(robot)).values()) == {_wanted(on_exit)}
 
 
 class _Stalling(Controller):
@@ -258,18 +246,18 @@ class _Stalling(Controller):
 def test_a_closed_loop_step_too_slow_for_its_deadline_stops_the_walk_before_its_goals_leave(robot):
     # the tick's read was on time; its controller's step was not: the deadline holds when the goals would leave
     gait = GaitParameters()
-    with BusEmulator(_ids(robot), 1) as emulator:
+    with BusEmulator(servo_ids(robot), 1) as emulator:
         with pytest.raises(WalkFault, match=r"missed its deadline while walking: tick 5 could leave only") as fault:
             _walk(robot, emulator, "release", gait, controller=_Stalling(robot, gait, tick=5, seconds=4 * CALM))
         assert isinstance(fault.value.__cause__, DeadlineMissed)
         assert len(fault.value.log.t) == 5  # ticks 0 to 4 were sent, not the late fifth
-        assert set(_torque(emulator.device, 1, _ids(robot)).values()) == {_wanted("release")}
+        assert set(_torque(emulator.device, 1, servo_ids(robot)).values()) == {_wanted("release")}
 
 
 @pytest.mark.parametrize("protocol", [1, 2])
 def test_the_sdk_tripping_over_a_short_reply_is_a_corrupt_reply_not_a_crash(robot, protocol, monkeypatch):
     # dynamixel-sdk indexes a status packet shorter than it expects and raises IndexError (the issue's crash)
-    with BusEmulator(_ids(robot), protocol) as emulator:
+    with BusEmulator(servo_ids(robot), protocol) as emulator:
         bus = ServoBus(emulator.device, protocol, retries=3)
         group_read_tx, status_rx = bus.firmware.group_read_tx, bus.firmware.status_rx
         asked = []  # the length of each group read
@@ -293,7 +281,7 @@ def test_the_sdk_tripping_over_a_short_reply_is_a_corrupt_reply_not_a_crash(robo
             run_hardware_walk(robot, GaitParameters(), bus, on_exit="hold", homing_speed=FAST_HOMING, late_budget=CALM)
         bus.close()
         assert str(fault.value).endswith(_told("hold", verified=True))
-        assert set(_torque(emulator.device, protocol, _ids(robot)).values()) == {1}
+        assert set(_torque(emulator.device, protocol, servo_ids(robot)).values()) == {1}
 
 
 @pytest.mark.parametrize("protocol", [1, 2])
@@ -301,7 +289,7 @@ def test_a_late_reply_to_a_longer_read_is_not_taken_for_the_answer(robot, protoc
     # the CI's 30 ms bus: replies to a state read still on their way when the release was read back passed, cut to
     # one byte by the SDK, for Torque Enable: "torque still on", read from Present Position's low byte. Here the
     # late replies are to a read from Model Number on, whose low byte is not 0 in either firmware.
-    ids = _ids(robot)
+    ids = servo_ids(robot)
     with BusEmulator(ids, protocol, Faults(delay=0.03)) as emulator:
         bus = ServoBus(emulator.device, protocol, retries=RETRIES)
         try:
@@ -318,18 +306,26 @@ def test_a_late_reply_to_a_longer_read_is_not_taken_for_the_answer(robot, protoc
 # --- signals: in-process emulator ---------------------------------------------------------------------------------
 
 
-def _interrupt_after(seconds):
-    threading.Timer(seconds, os.kill, (os.getpid(), signal.SIGINT)).start()
+@contextlib.contextmanager
+def _interrupted_after(seconds):
+    """A SIGINT to this process ``seconds`` from now, unless the block has ended by then: a walk that stopped early
+    fails its own test, not the next one."""
+    timer = threading.Timer(seconds, os.kill, (os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        yield
+    finally:
+        timer.cancel()
 
 
 @pytest.mark.parametrize("on_exit", ["hold", "release"])
 def test_a_signal_in_the_first_50_ms_is_a_clean_stop(robot, on_exit):
-    with BusEmulator(_ids(robot), 1) as emulator:
+    with BusEmulator(servo_ids(robot), 1) as emulator:
         bus = ServoBus(emulator.device, 1, retries=RETRIES)
-        _interrupt_after(0.05)
-        log = run_hardware_walk(robot, GaitParameters(), bus, on_exit=on_exit, late_budget=CALM)  # no exception
+        with _interrupted_after(0.05):
+            log = run_hardware_walk(robot, GaitParameters(), bus, on_exit=on_exit, late_budget=CALM)  # no exception
         bus.close()
-        torque = _torque(emulator.device, 1, _ids(robot))
+        torque = _torque(emulator.device, 1, servo_ids(robot))
     assert log.stop_reason == "signal"
     if log.safe_state == "nothing was moved":  # stopped during the start-up checks, as on most machines
         assert emulator.goal_log == [] and set(torque.values()) == {0}
@@ -339,10 +335,10 @@ def test_a_signal_in_the_first_50_ms_is_a_clean_stop(robot, on_exit):
 
 @pytest.mark.parametrize(("protocol", "on_exit"), [(1, "hold"), (2, "release")])
 def test_a_signal_mid_walk_is_a_clean_stop_in_the_requested_state(robot, protocol, on_exit):
-    with BusEmulator(_ids(robot), protocol) as emulator:
-        _interrupt_after(FAULT_AT)
-        log = _walk(robot, emulator, on_exit)
-        torque = _torque(emulator.device, protocol, _ids(robot))
+    with BusEmulator(servo_ids(robot), protocol) as emulator:
+        with _interrupted_after(FAULT_AT):
+            log = _walk(robot, emulator, on_exit)
+        torque = _torque(emulator.device, protocol, servo_ids(robot))
     assert log.stop_reason == "signal" and 0 < len(log.t) < 120
     assert log.safe_state == _told(on_exit, verified=True) and set(torque.values()) == {_wanted(on_exit)}
 

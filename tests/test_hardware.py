@@ -1,13 +1,13 @@
 """The gait on a servo bus, end to end through ROBOTIS's official SDK against the bus emulator."""
 
 import dataclasses
-import sys
 
 import numpy as np
 import pytest
 
 pytest.importorskip("dynamixel_sdk")
 
+from emulated_bus import FAST_HOMING, servo_ids
 from hexgait.errors import HexgaitError
 from hexgait.gait import GaitGenerator, GaitParameters
 from hexgait.hardware.backend import MissingServos
@@ -17,22 +17,9 @@ from hexgait.hardware.emulator import BusEmulator, Faults
 from hexgait.hardware.mapping import ServoMap, TargetRefused
 from hexgait.hardware.walker import run_hardware_walk
 
-FAST_HOMING = 4.0  # rad/s: the emulated legs need not be spared
+pytestmark = pytest.mark.usefixtures("prompt_emulator")
+
 CALM = 0.5  # s a tick may be late: the deadline is tested in test_failsafe.py, not a busy test machine's hiccups
-
-
-@pytest.fixture(autouse=True)
-def _prompt_emulator():
-    """The SDK waits for a reply in a busy loop, and the in-process emulator's thread needs the GIL to send it: hand
-    the GIL over every 0.5 ms instead of 5 ms, so that the emulator answers as promptly as servos do."""
-    interval = sys.getswitchinterval()
-    sys.setswitchinterval(0.0005)
-    yield
-    sys.setswitchinterval(interval)
-
-
-def _ids(robot):
-    return [i for leg in robot.legs for i in leg.servo_ids]
 
 
 def _expected_ticks(robot, gait, cycles=1):
@@ -46,7 +33,7 @@ def _expected_ticks(robot, gait, cycles=1):
     [(1, GaitParameters()), (2, GaitParameters(cycle_time=1.2, velocity=(0.04, 0.0)))],
 )
 def test_a_wave_cycle_sends_the_kinematics_targets_at_20_hz(robot, protocol, gait):
-    with BusEmulator(_ids(robot), protocol) as emulator:
+    with BusEmulator(servo_ids(robot), protocol) as emulator:
         bus = ServoBus(emulator.device, protocol)
         said = []
         log = run_hardware_walk(robot, gait, bus, homing_speed=FAST_HOMING, progress=said.append, late_budget=CALM)
@@ -59,7 +46,7 @@ def test_a_wave_cycle_sends_the_kinematics_targets_at_20_hz(robot, protocol, gai
     # the factory 500 µs Return Delay Time is set to 0 before the torque goes on, and the user told
     assert delays == {0} and "Return Delay Time set to 0 on 24 servo(s) (it was up to 500 µs)" in said
     walk = writes[-len(expected) :]  # after the homing moves
-    ids = _ids(robot)
+    ids = servo_ids(robot)
     sent = np.array([[goals[i] for i in ids] for _, goals in walk])
     assert np.abs(sent - expected).max() <= 1  # every tick, all 24 goal positions
     arrivals = np.array([t for t, _ in walk])
@@ -71,12 +58,12 @@ def test_a_wave_cycle_sends_the_kinematics_targets_at_20_hz(robot, protocol, gai
 
 
 def test_a_missing_servo_stops_the_start_and_nothing_moves(robot):
-    with BusEmulator(_ids(robot), 1, Faults(missing={7})) as emulator:
+    with BusEmulator(servo_ids(robot), 1, Faults(missing={7})) as emulator:
         bus = ServoBus(emulator.device, 1, retries=1)
         with pytest.raises(MissingServos, match=r"servos \[7\] do not answer \(LM_tibia\); found \[1, 2, .*expected"):
             run_hardware_walk(robot, GaitParameters(), bus, homing_speed=FAST_HOMING)
         assert emulator.goal_log == []
-        assert set(bus.torque(_ids(robot)).values()) == {False}
+        assert set(bus.torque(servo_ids(robot)).values()) == {False}
         bus.close()
 
 
@@ -94,7 +81,7 @@ def test_targets_outside_the_tick_limits_are_refused_before_anything_is_sent(rob
     path = tmp_path / "narrow.toml"
     path.write_text(text)
     narrow = hexgait.load_robot(path)
-    with BusEmulator(_ids(narrow), 1) as emulator:
+    with BusEmulator(servo_ids(narrow), 1) as emulator:
         bus = ServoBus(emulator.device, 1)
         with pytest.raises(
             TargetRefused, match=r"joint LF_femur \(servo 2\): target .* outside its limits \[1500, 2600\]"
@@ -116,7 +103,7 @@ def test_a_leg_resting_outside_its_joint_limits_is_refused_before_anything_moves
     path = tmp_path / "turned.toml"
     path.write_text(text)
     turned = hexgait.load_robot(path)
-    with BusEmulator(_ids(turned), 1) as emulator:
+    with BusEmulator(servo_ids(turned), 1) as emulator:
         bus = ServoBus(emulator.device, 1)
         with pytest.raises(
             HexgaitError, match=r"^servo 1 \(LF_coxa\) is at 100\.0°, outside its joint limits \[-70, 70\]°"
@@ -194,7 +181,7 @@ def _limited(emulator, servo_id, low, high):
 @pytest.mark.parametrize(("protocol", "source"), [(1, "CW/CCW Angle Limit"), (2, "Min/Max Position Limit")])
 def test_firmware_limits_narrower_than_the_description_are_refused_before_anything_moves(robot, protocol, source):
     # the servo would drop a goal outside its own limits, silently under a Sync Write
-    with BusEmulator(_ids(robot), protocol) as emulator:
+    with BusEmulator(servo_ids(robot), protocol) as emulator:
         _limited(emulator, 2, 1000, 3000)
         bus = ServoBus(emulator.device, protocol)
         with pytest.raises(
@@ -209,7 +196,7 @@ def test_firmware_limits_narrower_than_the_description_are_refused_before_anythi
 
 @pytest.mark.parametrize(("protocol", "mode"), [(1, "Wheel Mode"), (2, "Velocity Control Mode")])
 def test_a_servo_in_a_mode_that_ignores_goal_position_is_refused(robot, protocol, mode):
-    with BusEmulator(_ids(robot), protocol) as emulator:
+    with BusEmulator(servo_ids(robot), protocol) as emulator:
         if protocol == 1:
             _limited(emulator, 9, 0, 0)
         else:
@@ -224,7 +211,7 @@ def test_a_servo_in_a_mode_that_ignores_goal_position_is_refused(robot, protocol
 @pytest.mark.parametrize("protocol", [1, 2])
 def test_status_return_level_0_is_refused_with_an_explanation(robot, protocol):
     # level 0 answers Ping only: the reads, Sync Read and Bulk Read the walk lives on would all time out
-    with BusEmulator(_ids(robot), protocol) as emulator:
+    with BusEmulator(servo_ids(robot), protocol) as emulator:
         emulator.servos[5].set("status_return_level", 0)
         bus = ServoBus(emulator.device, protocol, retries=2)
         with pytest.raises(
