@@ -130,14 +130,22 @@ def number(text: str, what: str, spec: str) -> float:
     return value
 
 
+def length(text: str, what: str, spec: str, bounds: tuple[float, float], closed: bool = False, why: str = "") -> float:
+    """A length from a terrain argument, m, within ``bounds``: (low, high], or [low, high] when ``closed``; ``why``
+    says what the bounds are, after the error."""
+    value = number(text, what, spec)
+    low, high = bounds
+    if not (low <= value if closed else low < value) or value > high:
+        interval = f"{'[' if closed else '('}{low:g}, {high:g}] m"
+        raise TerrainError(f"terrain {spec!r}: {what} {value} m must be in {interval}{why}")
+    return value
+
+
 def edge_distance(args: list[str], index: int, spec: str) -> float:
     """How far ahead of the start (along +x) an edge is, m: the argument at ``index`` if given, else the default."""
     if len(args) <= index:
         return DEFAULT_EDGE_DISTANCE
-    distance = number(args[index], "edge distance", spec)
-    if not 0.0 < distance <= MAX_EDGE_DISTANCE:
-        raise TerrainError(f"terrain {spec!r}: edge distance {distance} m must be in (0, {MAX_EDGE_DISTANCE:g}] m")
-    return distance
+    return length(args[index], "edge distance", spec, (0.0, MAX_EDGE_DISTANCE))
 
 
 def seed(text: str, spec: str) -> int:

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from hexgait.terrain.base import PATCH_EXTENT, Terrain, TerrainError, TerrainKind, number, seed
+from hexgait.terrain.base import PATCH_EXTENT, Terrain, TerrainKind, length, seed
 
 SIZES = (0.05, 1.0)  # m: the blocks' allowed side; smaller, the field has over 6400 blocks to collide with
 
@@ -23,12 +23,8 @@ class Blocks(TerrainKind):
     def parse(self, spec: str, args: list[str], grid_spacing: float) -> Terrain:
         if len(args) not in (2, 3):
             raise self.usage_error(spec)
-        max_height = number(args[0], "maximum height", spec)
-        if not 0.0 < max_height <= 1.0:
-            raise TerrainError(f"terrain {spec!r}: maximum height {max_height} m must be in (0, 1]")
-        size = number(args[1], "block size", spec)
-        if not SIZES[0] <= size <= SIZES[1]:
-            raise TerrainError(f"terrain {spec!r}: block size {size} m must be in [{SIZES[0]:g}, {SIZES[1]:g}] m")
+        max_height = length(args[0], "maximum height", spec, (0.0, 1.0))
+        size = length(args[1], "block size", spec, SIZES, closed=True)
         rng = np.random.default_rng(seed(args[2], spec) if len(args) == 3 else 0)
         count = math.ceil(PATCH_EXTENT / size - 1e-9)  # blocks along each side
         heights = rng.uniform(0.0, max_height, size=(count, count))  # (rows along y, columns along x)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hexgait.terrain.base import PATCH_EXTENT, Terrain, TerrainError, TerrainKind, edge_distance, number
+from hexgait.terrain.base import PATCH_EXTENT, Terrain, TerrainKind, edge_distance, length
 
 
 class Curb(TerrainKind):
@@ -19,9 +19,7 @@ class Curb(TerrainKind):
     def parse(self, spec: str, args: list[str], grid_spacing: float) -> Terrain:
         if len(args) not in (1, 2):
             raise self.usage_error(spec)
-        height = number(args[0], "curb height", spec)
-        if not 0.0 < height <= 1.0:
-            raise TerrainError(f"terrain {spec!r}: curb height {height} m must be in (0, 1]")
+        height = length(args[0], "curb height", spec, (0.0, 1.0))
         distance, half = edge_distance(args, 1, spec), PATCH_EXTENT / 2
         boxes = np.array([[[distance, -half, 0.0], [half, half, height]]])
         return Terrain(spec=spec, grid_spacing=grid_spacing, boxes=boxes)

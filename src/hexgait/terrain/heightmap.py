@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hexgait.terrain.base import Terrain, TerrainError, TerrainKind, number
+from hexgait.terrain.base import Terrain, TerrainError, TerrainKind, length
 
 MAX_ALTITUDE = 10.0  # m about the start: a robot a few decimetres tall walks nothing higher; beyond it, wrong units
 
@@ -32,9 +32,7 @@ class Heightmap(TerrainKind):
                 raise TerrainError(
                     f"terrain {spec!r}: a PNG heightmap needs its white altitude, heightmap:FILE.png:MAX_M"
                 )
-            scale = number(args[1], "maximum altitude", spec)
-            if not 0.0 < scale <= 1.0:
-                raise TerrainError(f"terrain {spec!r}: maximum altitude {scale} m must be in (0, 1]")
+            scale = length(args[1], "maximum altitude", spec, (0.0, 1.0))
             heights = _png_gray(path, spec) * scale
         elif suffix == ".csv":
             if len(args) != 1:

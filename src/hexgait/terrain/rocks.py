@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from hexgait.terrain.base import PATCH_EXTENT, Terrain, TerrainError, TerrainKind, number, seed
+from hexgait.terrain.base import PATCH_EXTENT, Terrain, TerrainKind, length, seed
 
 MAX_CORRELATION = PATCH_EXTENT / 4  # m: longer, the patch is a hill or two, not a field of rocks
 
@@ -25,15 +25,15 @@ class Rocks(TerrainKind):
     def parse(self, spec: str, args: list[str], grid_spacing: float) -> Terrain:
         if len(args) not in (2, 3):
             raise self.usage_error(spec)
-        amplitude = number(args[0], "amplitude", spec)
-        if not 0.0 < amplitude <= 1.0:
-            raise TerrainError(f"terrain {spec!r}: amplitude {amplitude} m must be in (0, 1]")
-        correlation = number(args[1], "correlation length", spec)
-        if not grid_spacing <= correlation <= MAX_CORRELATION:
-            raise TerrainError(
-                f"terrain {spec!r}: correlation length {correlation} m must be in [{grid_spacing:g}, "
-                f"{MAX_CORRELATION:g}] m, from the grid spacing (shorter is not smooth) to a quarter of the patch"
-            )
+        amplitude = length(args[0], "amplitude", spec, (0.0, 1.0))
+        correlation = length(
+            args[1],
+            "correlation length",
+            spec,
+            (grid_spacing, MAX_CORRELATION),
+            closed=True,
+            why=", from the grid spacing (shorter is not smooth) to a quarter of the patch",
+        )
         rng = np.random.default_rng(seed(args[2], spec) if len(args) == 3 else 0)
         points = round(PATCH_EXTENT / grid_spacing) + 1
         field = _smoothed(rng.standard_normal((points, points)), correlation / 2, grid_spacing)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hexgait.terrain.base import PATCH_EXTENT, Terrain, TerrainError, TerrainKind, number, seed
+from hexgait.terrain.base import PATCH_EXTENT, Terrain, TerrainKind, length, seed
 
 
 class Rough(TerrainKind):
@@ -16,9 +16,7 @@ class Rough(TerrainKind):
     def parse(self, spec: str, args: list[str], grid_spacing: float) -> Terrain:
         if len(args) not in (1, 2):
             raise self.usage_error(spec)
-        max_height = number(args[0], "maximum altitude", spec)
-        if not 0.0 < max_height <= 1.0:
-            raise TerrainError(f"terrain {spec!r}: maximum altitude {max_height} m must be in (0, 1]")
+        max_height = length(args[0], "maximum altitude", spec, (0.0, 1.0))
         rng = np.random.default_rng(seed(args[1], spec) if len(args) == 2 else 0)
         points = round(PATCH_EXTENT / grid_spacing) + 1
         heights = rng.uniform(0.0, max_height, size=(points, points))

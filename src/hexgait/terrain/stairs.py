@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from hexgait.terrain.base import PATCH_EXTENT, Terrain, TerrainError, TerrainKind, edge_distance, number
+from hexgait.terrain.base import PATCH_EXTENT, Terrain, TerrainError, TerrainKind, edge_distance, length
 
 TREADS = (0.05, 1.0)  # m: a tread's allowed depth; shallower, a foot ball (30 mm) barely fits on a step
 
@@ -25,12 +25,8 @@ class Stairs(TerrainKind):
     def parse(self, spec: str, args: list[str], grid_spacing: float) -> Terrain:
         if len(args) not in (2, 3):
             raise self.usage_error(spec)
-        rise = number(args[0], "rise", spec)
-        if not 0.0 < rise <= 1.0:
-            raise TerrainError(f"terrain {spec!r}: rise {rise} m must be in (0, 1]")
-        tread = number(args[1], "tread", spec)
-        if not TREADS[0] <= tread <= TREADS[1]:
-            raise TerrainError(f"terrain {spec!r}: tread {tread} m must be in [{TREADS[0]:g}, {TREADS[1]:g}] m")
+        rise = length(args[0], "rise", spec, (0.0, 1.0))
+        tread = length(args[1], "tread", spec, TREADS, closed=True)
         distance, half = edge_distance(args, 2, spec), PATCH_EXTENT / 2
         if tread > half - distance + 1e-9:
             raise TerrainError(
