@@ -254,6 +254,43 @@ def test_a_closed_loop_step_too_slow_for_its_deadline_stops_the_walk_before_its_
         assert set(_torque(emulator.device, 1, servo_ids(robot)).values()) == {_wanted("release")}
 
 
+class _Watched(_Stalling):
+    """:class:`_Stalling` that also notes each step's tick and each reset, in order."""
+
+    def __init__(self, robot, gait, tick, seconds):
+        super().__init__(robot, gait, tick, seconds)
+        self.calls = []
+
+    def reset(self):
+        self.calls.append("reset")
+        super().reset()
+
+    def step(self, observation):
+        self.calls.append(observation.tick)
+        return super().step(observation)
+
+
+def test_a_closed_loop_too_slow_for_the_rate_is_refused_before_anything_moves(robot):
+    # the bus reads in time, but every step of the controller takes longer than the 50 ms period: the start-up
+    # check times the read and the step together, as a closed loop's tick has them
+    gait = GaitParameters()
+    with BusEmulator(servo_ids(robot), 1) as emulator:
+        controller = _Watched(robot, gait, tick=0, seconds=0.06)
+        with pytest.raises(WalkFault, match=r"^the bus and the controller are too slow for 20 Hz: reading the state"):
+            _walk(robot, emulator, "release", gait, controller=controller)
+        assert emulator.goal_log == []
+    assert controller.calls[-4:] == [0, 0, 0, "reset"]  # three rehearsed ticks, then the controller as it started
+
+
+def test_the_rehearsed_ticks_are_undone_and_the_walk_steps_from_tick_0(robot):
+    gait = GaitParameters()
+    with BusEmulator(servo_ids(robot), 1) as emulator:
+        controller = _Watched(robot, gait, tick=-1, seconds=0.0)
+        log = _walk(robot, emulator, "release", gait, cycles=1, controller=controller)
+    walked = controller.calls[controller.calls.index("reset", 1) + 1 :]
+    assert walked == list(range(gait.ticks_per_cycle)) == list(range(len(log.t)))
+
+
 @pytest.mark.parametrize("protocol", [1, 2])
 def test_the_sdk_tripping_over_a_short_reply_is_a_corrupt_reply_not_a_crash(robot, protocol, monkeypatch):
     # dynamixel-sdk indexes a status packet shorter than it expects and raises IndexError (the issue's crash)

@@ -15,8 +15,10 @@ whatever happens (docs/hardware.md).
    exit status 2): a missing servo (listing the IDs found and those expected), a servo at Status Return Level 0, in
    a mode that ignores Goal Position, or with firmware position limits narrower than the description's
    ``tick_limits``, a leg outside its limits. Refused as machine faults (:class:`WalkFault`, exit status 1): corrupt
-   or late replies, a bus too slow for the control rate (the fastest of three state reads longer than a period), an
-   alarm (overload, overheating, input voltage) already raised. Return Delay Time is set to 0 where it is not.
+   or late replies, a bus too slow for the control rate (the fastest of three state reads longer than a period; for
+   a closed loop, of three rehearsed ticks: the read, the controller's step on the standing stance and the targets'
+   check), an alarm (overload, overheating, input voltage) already raised. Return Delay Time is set to 0 where it
+   is not.
 4. The legs move slowly (``homing_speed``) in a straight line in joint space from wherever they are to the standing
    stance (where a closed-loop controller's robot then stands still for :data:`SETTLE_TIME`, as in the simulation,
    since it senses from the first tick; the alarms are read once a second meanwhile), then the gait runs: one Sync
@@ -380,21 +382,43 @@ class _Walk:
             self.say(line)
 
     def _check_pace_and_alarms(self) -> None:
-        """No alarm before the torque is on, and a bus that reads the state within a control period."""
+        """No alarm before the torque is on, and a tick that fits in a control period: the state read and, for a
+        closed loop, the controller's step and the check of its targets (rehearsed on the standing stance, the
+        controller reset afterwards)."""
         durations = []
+        closed = self.plan is None
         for _ in range(_PACE_READS):
             began = time.perf_counter()
             state = self.backend.read(self.reply_wait)
+            if closed:
+                self._rehearse_step()
             durations.append(time.perf_counter() - began)
             if state.alarms:
                 raise BusError(f"servo alarm before the torque was switched on: {self._alarm_text(state.alarms)}")
-        fastest = min(durations)
-        if fastest > self.period:
-            raise BusError(
-                f"the bus is too slow for {self.gait.rate:g} Hz: reading the state of the {len(self.ids)} servos "
-                f"takes {fastest * 1000:.0f} ms (the fastest of {_PACE_READS} reads), longer than the "
-                f"{self.period * 1000:.0f} ms control period"
+        if closed:
+            self.controller.reset()
+        fastest, servos = min(durations) * 1000, f"the state of the {len(self.ids)} servos"
+        if fastest <= self.period * 1000:
+            return
+        if closed:
+            what = (
+                f"the bus and the controller are too slow for {self.gait.rate:g} Hz: reading {servos} and computing "
+                f"the targets it leads to takes {fastest:.0f} ms (the fastest of {_PACE_READS} rehearsed ticks)"
             )
+        else:
+            what = (
+                f"the bus is too slow for {self.gait.rate:g} Hz: reading {servos} takes {fastest:.0f} ms (the "
+                f"fastest of {_PACE_READS} reads)"
+            )
+        raise BusError(f"{what}, longer than the {self.period * 1000:.0f} ms control period")
+
+    def _rehearse_step(self) -> None:
+        """A closed loop's work in a tick, but for the bus: the controller's step on the standing stance (still, no
+        torques) and the check of the targets it gives."""
+        zeros = np.zeros((6, 4))
+        stance = self.controller.stance().q.reshape(6, 4)
+        command = self.controller.step(Observation(0, 0.0, stance, zeros, zeros))
+        self.backend.target_ticks(command.q.reshape(24))
 
     def _homing_path(self, start: np.ndarray) -> np.ndarray:
         """Goal ticks of a straight line in joint space from ``start`` to the stance, the fastest joint at the
