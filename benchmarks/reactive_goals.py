@@ -33,6 +33,8 @@ from typing import Any
 
 import numpy as np
 
+from hexgait.settings import SENSING_MODES
+
 PROGRESS_BAND = (0.75, 1.25)
 GOOD_PROGRESS = 0.9
 
@@ -160,7 +162,7 @@ def main() -> None:
     parser.add_argument("--speed", type=float, default=0.01, help="m/s (default 0.01)")
     parser.add_argument("--cycles", type=int, default=5, help="gait cycles measured (default 5)")
     parser.add_argument("--controllers", default="fixed,reactive", help="comma-separated (default fixed,reactive)")
-    parser.add_argument("--sensing", default="ideal", choices=["ideal", "estimated"])
+    parser.add_argument("--sensing", default="ideal", choices=SENSING_MODES)
     parser.add_argument("--sensor-delay", type=float, default=0.0, help="s (default 0)")
     parser.add_argument("--sensor-noise", type=float, default=0.0, help="multiples of the nominal noise (default 0)")
     parser.add_argument("--disable", default="", help="reactive pieces switched off, comma-separated (ablation)")

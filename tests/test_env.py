@@ -226,6 +226,7 @@ def test_human_rendering_shows_the_walk_in_mujoco_s_viewer_on_a_display():
         ({"terrain": "lava"}, "is not valid; use flat"),
         ({"walk": {"terrain": "flat"}}, "give them as the environment's own arguments"),
         ({"walk": {"cycles": 2}}, "max_episode_steps"),
+        ({"walk": {"sensing": "joints"}}, "the observation holds the IMU's orientation"),
         ({"residual_bound": 0.0}, "must be > 0"),
         ({"render_mode": "ascii"}, "available: human, rgb_array, depth_array"),
     ],

@@ -77,23 +77,34 @@ def test_a_reactive_walk_is_the_same_for_the_same_seeds(robot):
     assert other.metrics.energy_j != first.metrics.energy_j
 
 
-def test_the_torques_tell_the_foot_forces_of_a_standing_robot(robot):
-    ideal, estimated = ({"controller": "reactive", "sensing": s} for s in ("ideal", "estimated"))
-    readings = []
-    for params in (ideal, estimated):
-        settings = walk_settings(params)
-        with PhysicsSession(robot, settings) as session:
-            from hexgait.controllers.registry import make_controller
+def _standing_reading(robot, params):
+    from hexgait.controllers.registry import make_controller
 
-            stance = make_controller("reactive", robot, settings.gait).stance()
-            session.place(stance)
-            session.advance(np.repeat(stance.q.reshape(1, 24), settings.settle_ticks, axis=0), 0)
-            readings.append(session.observe(0).foot_force)
-    touch, torque = readings
+    settings = walk_settings({"controller": "reactive", **params})
+    with PhysicsSession(robot, settings) as session:
+        stance = make_controller("reactive", robot, settings.gait).stance()
+        session.place(stance)
+        session.advance(np.repeat(stance.q.reshape(1, 24), settings.settle_ticks, axis=0), 0)
+        return session.observe(0)
+
+
+def test_the_torques_tell_the_foot_forces_of_a_standing_robot(robot):
+    touch, torque = (_standing_reading(robot, {"sensing": s}).foot_force for s in ("ideal", "estimated"))
     weight = robot.mass * 9.81
     assert touch.sum() == pytest.approx(weight, rel=0.02)
     assert torque.sum() == pytest.approx(weight, rel=0.05)
     np.testing.assert_allclose(torque, touch, atol=0.1 * weight / 6)
+
+
+def test_the_servos_alone_tell_the_foot_forces_without_an_imu(robot):
+    # `--sensing joints`, what the servo bus gives `hw walk`: no IMU, the estimate taking the body's z for the
+    # vertical. On flat ground that is the vertical, on a slope the ground's normal, as the body stands parallel to it
+    level_imu, level = (_standing_reading(robot, {"sensing": s}) for s in ("estimated", "joints"))
+    assert level.orientation is None and level.angular_rate is None and level_imu.orientation is not None
+    np.testing.assert_allclose(level.foot_force, level_imu.foot_force, atol=0.01 * robot.mass * 9.81 / 6)
+    touch, sloped = (_standing_reading(robot, {"sensing": s, "terrain": "slope:20"}) for s in ("ideal", "joints"))
+    assert sloped.foot_force.sum() == pytest.approx(touch.foot_force.sum(), rel=0.05)  # normal to the slope
+    assert touch.foot_force.sum() == pytest.approx(robot.mass * 9.81 * np.cos(np.radians(20)), rel=0.02)
 
 
 def test_a_delayed_reading_is_that_many_physics_steps_old(robot):

@@ -325,7 +325,8 @@ _PARAMETERS = [
         "sensing",
         str,
         "—",
-        "foot forces a controller gets: ideal foot sensors, or estimated from the joint torques",
+        "what a controller senses: ideal foot sensors, foot forces estimated from the joint torques, or (joints) that "
+        "without the IMU",
         "physics",
         _field("sensing"),
         "sensing",

@@ -12,7 +12,7 @@ from hexgait.servos.registry import servo_law_class
 from hexgait.terrain import Terrain, parse_terrain
 
 DEFAULT_SETTLE_TIME = 1.0  # s of standing before the gait starts
-SENSING_MODES = ("ideal", "estimated")
+SENSING_MODES = ("ideal", "estimated", "joints")
 """Where a controller's foot forces come from: the feet's own sensors, or the joint torques (docs/reactive.md)."""
 
 BYTES_PER_STEP = 4096  # recorded sensors, qpos and targets of one physics step, and their copies (an estimate)
@@ -31,7 +31,8 @@ class WalkSettings:
     servo             —       coppeliasim         the servo law (:mod:`hexgait.servos`)
     controller        —       fixed               the controller (:mod:`hexgait.controllers`)
     reactive_disable  —       none                pieces of the reactive controller switched off
-    sensing           —       ideal               foot forces: ideal sensors, or estimated from the torques
+    sensing           —       ideal               foot forces: ideal sensors, or estimated from the torques, also
+                                                  without the IMU (``joints``)
     sensor_delay      s       0.0                 age of every reading a controller gets
     sensor_noise      —       0.0                 sensor noise, in multiples of each sensor's nominal noise
     sensor_seed       —       0                   seed of the sensor noise

@@ -416,6 +416,11 @@ def _walk_parameters(walk: Mapping[str, Any], servo: str, controller: str) -> di
     windowed = sorted(set(walk) & set(_NOT_EPISODE_PARAMETERS))
     if windowed:
         raise HexgaitError(f"walk parameters {windowed}: an episode's length is max_episode_steps, in control ticks")
+    if walk.get("sensing") == "joints":
+        raise HexgaitError(
+            "walk parameter sensing 'joints': the observation holds the IMU's orientation and angular rate; "
+            "give sensing ideal or estimated"
+        )
     return {**walk, "servo": servo, "controller": controller}
 
 

@@ -5,7 +5,9 @@ the joint torques — what the real robot's MX-106 servos and IMU would tell it.
 rows of ``sensordata``). ``sensor_noise`` k: Gaussian noise of k times each sensor's nominal standard deviation
 (:data:`NOMINAL_NOISE`), drawn from a generator seeded by ``sensor_seed``. ``sensing`` ``estimated``: each foot's
 normal force is the vertical (from the IMU) of the force :func:`~hexgait.kinematics.statics.estimated_foot_forces`
-finds in the (delayed, noisy) joint angles and torques; ``ideal``: the feet's touch sensors.
+finds in the (delayed, noisy) joint angles and torques; ``joints``: the same without the IMU (no orientation, no
+angular rate; the estimate takes the body's z for the vertical), what the servo bus alone tells ``hexgait hw walk``;
+``ideal``: the feet's touch sensors.
 """
 
 from __future__ import annotations
@@ -40,7 +42,8 @@ class SensorModel:
 
     def __init__(self, robot: RobotDescription, scene: Scene, settings: WalkSettings) -> None:
         self.scene, self.rate = scene, settings.gait.rate
-        self.estimated = settings.sensing == "estimated"
+        self.estimated = settings.sensing in ("estimated", "joints")
+        self.imu = settings.sensing != "joints"
         self.noise = settings.sensor_noise
         delay = whole_ticks(
             settings.sensor_delay / settings.physics_timestep,
@@ -56,10 +59,12 @@ class SensorModel:
 
     def observe(self, tick: int) -> Observation:
         """What the controller is told at ``tick``: the reading of the delay's age (the oldest kept, at the very
-        start), with noise, and the estimated foot forces in that mode."""
+        start), with noise, and the estimated foot forces and no IMU in those modes."""
         seen = observation(self.scene, self.rows[0], tick, self.rate)
         if self.noise > 0.0:
             seen = self._noisy(seen)
+        if not self.imu:
+            seen = replace(seen, orientation=None, angular_rate=None)
         if self.estimated:
             seen = replace(seen, foot_force=self._estimated_normal_forces(seen))
         return seen
