@@ -134,6 +134,8 @@ def test_walk_reports_the_reflexes_and_refuses_sensing_for_the_fixed_gait():
     assert isinstance(summary["reflex_early_touchdown"], int) and "reflex_liftoff_delayed" in summary
     fixed = _cli("walk", "--sensor-delay", "0.02", "--duration", "1")
     assert fixed.returncode == 2 and fixed.stderr.startswith("error: sensing ideal, sensor delay 0.02 s")
+    blind = _cli("walk", "--sensing", "joints", "--duration", "1")
+    assert blind.returncode == 2 and blind.stderr.startswith("error: sensing joints, sensor delay 0 s")
     bad = _cli("walk", "--controller", "reactive", "--reactive-disable", "elevate", "--duration", "1")
     assert bad.returncode == 2 and "reactive piece 'elevate' does not exist" in bad.stderr
     odd = _cli("walk", "--controller", "reactive", "--sensor-delay", "0.0201", "--duration", "1")
