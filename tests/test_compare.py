@@ -88,6 +88,39 @@ def test_a_simulation_is_sampled_as_the_walker_samples(simulated):
     assert np.array_equal(s.q_target[3], recording.q_target[(k + 1) * steps - first])  # the target held after it
 
 
+def test_a_simulation_is_compared_at_the_moment_the_hardware_read(simulated, robot, tmp_path):
+    # an open loop reads its state a few milliseconds after its goals left: the simulation is sampled as late
+    path, recording = simulated
+    lag = 2 * recording.dt
+    s = tick_samples(recording, lag)
+    first, steps, k = round(recording.t[0] / recording.dt), recording.steps_per_tick, s.tick[3]
+    assert np.array_equal(s.q[3], recording.q[k * steps + 2 - first])
+    moment = s.tick / recording.rate
+    log = Recording(
+        source="hardware",
+        dt=1.0 / recording.rate,
+        rate=recording.rate,
+        t=moment,
+        t_read=moment + lag,
+        q_target=s.q_target,
+        contact_planned=np.zeros((len(s.tick), 6), dtype=bool),
+        q=s.q,
+        omega=s.omega,
+        tau=s.tau,
+        power=s.tau * s.omega,
+    )
+    settings = {"settings": {k: v for k, v in GAIT.items() if k != "servo"}}
+    save_recording(log, tmp_path / "read.npz", robot, settings)
+    save_recording(replace(log, t_read=None), tmp_path / "untimed.npz", robot, settings)
+    timed = compare(read_recording(path), read_recording(tmp_path / "read.npz"))
+    assert timed["read_lag_ms"] == {"a": 0.0, "b": pytest.approx(lag * 1000)}
+    assert timed["metrics"]["sum_rms_power_w"]["b_over_a"] == pytest.approx(1.0)
+    assert all(v["rms_deg"] == 0.0 for v in timed["joint_difference"].values())
+    untimed = compare(read_recording(path), read_recording(tmp_path / "untimed.npz"))  # read at the tick's moment
+    assert untimed["read_lag_ms"]["b"] == 0.0
+    assert untimed["metrics"]["sum_rms_power_w"]["b_over_a"] > 1.1  # the servos already answering the new goals
+
+
 def _hexgait(*args, cwd):
     return subprocess.run([sys.executable, "-m", "hexgait", *args], capture_output=True, text=True, cwd=cwd)
 

@@ -289,6 +289,7 @@ def test_the_rehearsed_ticks_are_undone_and_the_walk_steps_from_tick_0(robot):
         log = _walk(robot, emulator, "release", gait, cycles=1, controller=controller)
     walked = controller.calls[controller.calls.index("reset", 1) + 1 :]
     assert walked == list(range(gait.ticks_per_cycle)) == list(range(len(log.t)))
+    assert np.all(log.t_read <= log.t)  # a closed loop reads each tick's state before its goals leave
 
 
 @pytest.mark.parametrize("protocol", [1, 2])

@@ -52,6 +52,9 @@ def test_a_wave_cycle_sends_the_kinematics_targets_at_20_hz(robot, protocol, gai
     arrivals = np.array([t for t, _ in walk])
     rate = (len(arrivals) - 1) / (arrivals[-1] - arrivals[0])
     assert rate == pytest.approx(20.0, rel=0.10)
+    # an open loop reads each tick's state after its goals left, and logs when it asked
+    read = np.isfinite(log.t_read)
+    assert read.any() and np.array_equal(read, np.isfinite(log.q[:, 0])) and np.all(log.t_read[read] >= log.t[read])
     # the state read back follows the targets (the emulated shafts move at up to 45 rpm)
     final = log.q[-1]
     np.testing.assert_allclose(final, log.q_target[-1], atol=0.2)

@@ -33,6 +33,7 @@ UNITS = {
     "foot_pos": "m",
     "foot_contact_force": "N (normal, two tangential)",
     "goal_ticks": "servo ticks",
+    "t_read": "s",
 }
 
 
@@ -59,6 +60,8 @@ class Recording:
         self_contacts, body_ground_contacts: number of robot–robot and body–ground contacts, (n,).
         qpos: MuJoCo's full qpos, (n, nq), for replay and video.
         goal_ticks: the goal positions sent to the servos, (n, 24), ticks (hardware).
+        t_read: the middle of each tick's state read, between its request and its last reply, s since the gait
+            started, (n,); NaN without a read (hardware; ``t`` is when the tick's goals left).
     """
 
     source: str
@@ -83,6 +86,7 @@ class Recording:
     body_ground_contacts: np.ndarray | None = None
     qpos: np.ndarray | None = None
     goal_ticks: np.ndarray | None = None
+    t_read: np.ndarray | None = None
 
     def frame_rows(self, fps: float) -> np.ndarray:
         """The samples to show at ``fps`` frames per second: the one nearest each time k / fps of the recording, so

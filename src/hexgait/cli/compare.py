@@ -61,6 +61,12 @@ def _print(r: dict[str, Any]) -> None:
     offsets = r["zero_offsets_deg"]
     largest = max(offsets, key=lambda name: abs(offsets[name]))
     print(f"largest mean offset B − A: {largest} {offsets[largest]:+.3f}° (all 24 in --json, zero_offsets_deg)")
+    for run, other in (("a", "b"), ("b", "a")):
+        if r["read_lag_ms"][run] > 0 and r[other]["source"] == "simulation":
+            print(
+                f"{other.upper()} sampled {r['read_lag_ms'][run]:.1f} ms into each tick: {run.upper()} read its "
+                "state that long after its goals left (median)"
+            )
     for run in ("a", "b"):
         timing = r["tick_timing"][run]
         print(

@@ -1,8 +1,13 @@
 """Two runs of the same gait side by side, tick by tick: a simulated walk against a hardware log, or two hardware
 logs. What a user calibrating the simulation against the robot needs (docs/hardware.md, Calibration).
 
-Both are sampled the way the hardware walker samples (:func:`tick_samples`): at control tick k, the joint state
-at time k / rate and the targets sent at that tick. On those common ticks:
+Both are sampled the way the hardware walker samples (:func:`tick_samples`): at control tick k, the targets sent at
+that tick and the joint state when the walker read it. A hardware log records when each read took place (its
+middle: the servos answer one after the other). An open loop reads after the tick's goals have left
+(:func:`read_lag` after them, a few milliseconds), and a simulation compared with it is sampled that long into each
+tick, when the servos already answer the new goals; a closed loop reads before its goals, and a simulation is
+sampled at k / rate. (Sampled at k / rate, the paper's walk with ``mx106`` draws 0.78 W of Σ RMS power at the
+control rate; 2.5–5 ms later, 1.22 W.) On those common ticks:
 
 - ``tracking``: joint error q − q_target of each run, RMS and largest, by joint type;
 - ``joint_difference``: q_B − q_A, RMS and largest, by joint type; ``zero_offsets_deg``: its mean per joint (a
@@ -51,17 +56,29 @@ class TickSamples:
         return TickSamples(ticks, self.t[rows], self.q_target[rows], self.q[rows], self.omega[rows], self.tau[rows])
 
 
-def tick_samples(recording: Recording) -> TickSamples:
-    """The recording at its control ticks, counted from the start of the gait."""
+def read_lag(recording: Recording) -> float:
+    """How long after a tick's goals left a hardware log's state reads took place (their middle), s: the median over
+    the ticks read, 0 when the reads came first (a closed loop), for a simulation, and for a log without read
+    times."""
+    if recording.source != "hardware" or recording.t_read is None:
+        return 0.0
+    lag = (recording.t_read - recording.t)[np.isfinite(recording.t_read)]
+    return max(0.0, float(np.median(lag))) if len(lag) else 0.0
+
+
+def tick_samples(recording: Recording, lag: float = 0.0) -> TickSamples:
+    """The recording at its control ticks, counted from the start of the gait; a simulation's state ``lag`` s into
+    each tick (to the nearest physics step, at most the tick's end)."""
     if recording.source == "hardware":
         tick = np.rint(recording.t * recording.rate).astype(int)
         return TickSamples(tick, recording.t, recording.q_target, recording.q, recording.omega, recording.tau)
     steps = recording.steps_per_tick
+    into = min(steps, round(lag / recording.dt))  # physics steps into the tick the state is taken at
     step = np.rint(recording.t / recording.dt).astype(int)  # physics steps since the gait started, at each sample
     index = {int(s): i for i, s in enumerate(step)}
     span = range(step[0] // steps, step[-1] // steps + 1)
     ticks = [k for k in span if k * steps in index and (k + 1) * steps in index]
-    state = np.array([index[k * steps] for k in ticks], dtype=int)
+    state = np.array([index[k * steps + into] for k in ticks], dtype=int)
     sent = np.array([index[(k + 1) * steps] for k in ticks], dtype=int)  # the target held through tick k
     tick = np.array(ticks, dtype=int)
     return TickSamples(
@@ -81,7 +98,7 @@ def common_samples(a: RecordedWalk, b: RecordedWalk) -> tuple[TickSamples, TickS
         raise HexgaitError(
             f"{a.path} and {b.path} are not the same gait ({_gait_difference(a, b)}): nothing to compare"
         )
-    sa, sb = tick_samples(a.recording), tick_samples(b.recording)
+    sa, sb = tick_samples(a.recording, read_lag(b.recording)), tick_samples(b.recording, read_lag(a.recording))
     common = np.intersect1d(sa.tick, sb.tick)
     if len(common) < 2:
         raise HexgaitError(f"{a.path} and {b.path} share {len(common)} control ticks: they need at least 2 in common")
@@ -104,6 +121,7 @@ def compare(a: RecordedWalk, b: RecordedWalk) -> dict[str, Any]:
         "a": _describe(a),
         "b": _describe(b),
         "common_ticks": len(common),
+        "read_lag_ms": {"a": read_lag(a.recording) * 1000, "b": read_lag(b.recording) * 1000},
         "ticks_read_by_both": int(read.sum()),
         "window_s": [float(common[0] / rate), float(common[-1] / rate)],
         "targets_max_difference_deg": math.degrees(float(np.max(np.abs(sa.q_target - sb.q_target)))),

@@ -79,7 +79,9 @@ class DeadlineMissed(FaultError):  # noqa: N818 - named for what happened
 
 @dataclass(frozen=True)
 class HardwareLog:
-    """What a hardware walk sent and read. ``t`` (n,) s since the gait started; ``q_target`` (n, 24) rad sent at
+    """What a hardware walk sent and read. ``t`` (n,) s since the gait started, when each tick's goals left;
+    ``t_read`` (n,) s, the middle of each tick's state read, between its request and its last reply (NaN without
+    one); ``q_target`` (n, 24) rad sent at
     each tick, ``contact_planned`` (n, 6) the legs the controller had in support; ``q`` (rad), ``omega`` (rad/s),
     ``tau`` (N·m, from Present Load × stall torque with Protocol 1.0 or Present Current × Kt with 2.0) (n, 24) read
     back, NaN at ticks without a read; ``goal_ticks`` (n, 24); ``rate`` (Hz); ``stop_reason``: "finished",
@@ -88,6 +90,7 @@ class HardwareLog:
     controller's reflexes fired (:meth:`~hexgait.controllers.base.Controller.events`; none for the fixed gait)."""
 
     t: np.ndarray
+    t_read: np.ndarray
     q_target: np.ndarray
     contact_planned: np.ndarray
     goal_ticks: np.ndarray
@@ -106,6 +109,7 @@ class HardwareLog:
             dt=1.0 / self.rate,
             rate=self.rate,
             t=self.t,
+            t_read=self.t_read,
             q_target=self.q_target,
             contact_planned=self.contact_planned,
             q=self.q,
@@ -444,10 +448,10 @@ class _Walk:
                 self.backend.send(ticks)
                 self.log.sent(tick, t, command, ticks)
                 if tick % self.read_every == 0:
-                    self._read(tick)
+                    self._read(tick, schedule)
             else:  # closed loop: the state read on the tick, the targets it leads to checked and sent at once
                 schedule.wait(tick)
-                state = self._read(tick)
+                state = self._read(tick, schedule)
                 command = self.controller.step(
                     Observation(tick, tick * self.period, *(x.reshape(6, 4) for x in (state.q, state.omega, state.tau)))
                 )  # no foot sensors, no IMU
@@ -457,10 +461,12 @@ class _Walk:
                 self.log.sent(tick, t, command, ticks)
         return "finished"
 
-    def _read(self, tick: int) -> JointState:
-        """The state read at ``tick`` and logged; an alarm in it stops the walk."""
+    def _read(self, tick: int, schedule: _Schedule) -> JointState:
+        """The state read at ``tick`` and logged, dated by the middle of the read (the servos answer one after the
+        other, so their states are of moments spread over it); an alarm in it stops the walk."""
+        asked = schedule.now()
         state = self.backend.read(self.reply_wait)
-        self.log.read(tick, state)
+        self.log.read(tick, (asked + schedule.now()) / 2.0, state)
         self._raise_alarms(state)
         return state
 
@@ -568,6 +574,10 @@ class _Schedule:
         self.recent.append(self.started + t)
         return t
 
+    def now(self) -> float:
+        """The time, s since the first tick."""
+        return time.perf_counter() - self.started
+
     def leave(self, tick: int) -> float:
         """Check, as tick's goals are about to leave after the work done since its moment (a state read, a
         controller's step), that they are within the budget; the time they leave, s since the first tick."""
@@ -592,7 +602,7 @@ class _Schedule:
 class _Log:
     def __init__(self, ticks: int, rate: float) -> None:
         self.rate = rate
-        self.t = np.full(ticks, np.nan)
+        self.t, self.t_read = np.full(ticks, np.nan), np.full(ticks, np.nan)
         self.q_target = np.full((ticks, 24), np.nan)
         self.contact = np.zeros((ticks, 6), dtype=bool)
         self.goal_ticks = np.zeros((ticks, 24), dtype=int)
@@ -604,13 +614,15 @@ class _Log:
         self.contact[tick] = command.contact
         self.count = tick + 1
 
-    def read(self, tick: int, state: JointState) -> None:
+    def read(self, tick: int, at: float, state: JointState) -> None:
+        self.t_read[tick] = at
         self.q[tick], self.omega[tick], self.tau[tick] = state.q, state.omega, state.tau
 
     def result(self, reason: str, safe_state: str, events: dict[str, int]) -> HardwareLog:
         n = self.count
         return HardwareLog(
             self.t[:n],
+            self.t_read[:n],
             self.q_target[:n],
             self.contact[:n],
             self.goal_ticks[:n],
