@@ -95,6 +95,16 @@ class WalkSettings:
         return self.sensing == "ideal" and self.sensor_delay == 0.0 and self.sensor_noise == 0.0
 
     @property
+    def estimates_foot_forces(self) -> bool:
+        """Whether a controller's foot forces are estimated from the joint torques (no foot sensors)."""
+        return self.sensing in ("estimated", "joints")
+
+    @property
+    def senses_imu(self) -> bool:
+        """Whether a controller is told the body's orientation and angular rate (every sensing but ``joints``)."""
+        return self.sensing != "joints"
+
+    @property
     def physics_steps(self) -> int:
         """Physics steps of the whole walk: settling, warm-up and the measured window."""
         return (self.settle_ticks + self.warmup_ticks + self.walk_ticks) * self.steps_per_tick

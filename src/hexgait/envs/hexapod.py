@@ -211,6 +211,11 @@ class HexapodEnv(gymnasium.Env[np.ndarray, np.ndarray], EzPickle):
         self.robot = load_robot(robot)
         self._walk = _walk_parameters(walk or {}, servo, controller)
         self.settings = walk_settings({**self._walk, "terrain": terrain.replace(SEED_FIELD, "0")})
+        if not self.settings.senses_imu:
+            raise HexgaitError(
+                f"walk parameter sensing {self.settings.sensing!r}: the observation holds the IMU's orientation and "
+                "angular rate; give sensing ideal or estimated"
+            )
         self.controller = make_controller(controller, self.robot, self.settings.gait)
         if isinstance(self.controller, OpenLoopController):  # unreachable targets are refused now, not mid-episode
             self.controller.plan(2 * self.settings.gait.ticks_per_cycle)
@@ -416,11 +421,6 @@ def _walk_parameters(walk: Mapping[str, Any], servo: str, controller: str) -> di
     windowed = sorted(set(walk) & set(_NOT_EPISODE_PARAMETERS))
     if windowed:
         raise HexgaitError(f"walk parameters {windowed}: an episode's length is max_episode_steps, in control ticks")
-    if walk.get("sensing") == "joints":
-        raise HexgaitError(
-            "walk parameter sensing 'joints': the observation holds the IMU's orientation and angular rate; "
-            "give sensing ideal or estimated"
-        )
     return {**walk, "servo": servo, "controller": controller}
 
 

@@ -42,8 +42,7 @@ class SensorModel:
 
     def __init__(self, robot: RobotDescription, scene: Scene, settings: WalkSettings) -> None:
         self.scene, self.rate = scene, settings.gait.rate
-        self.estimated = settings.sensing in ("estimated", "joints")
-        self.imu = settings.sensing != "joints"
+        self.estimated, self.imu = settings.estimates_foot_forces, settings.senses_imu
         self.noise = settings.sensor_noise
         delay = whole_ticks(
             settings.sensor_delay / settings.physics_timestep,
