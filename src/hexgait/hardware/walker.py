@@ -417,12 +417,15 @@ class _Walk:
         raise BusError(f"{what}, longer than the {self.period * 1000:.0f} ms control period")
 
     def _rehearse_step(self) -> None:
-        """A closed loop's work in a tick, but for the bus: the controller's step on the standing stance (still, no
-        torques) and the check of the targets it gives."""
+        """A closed loop's work in a tick, but for the bus, on the standing stance (still, no torques)."""
         zeros = np.zeros((6, 4))
-        stance = self.controller.stance().q.reshape(6, 4)
-        command = self.controller.step(Observation(0, 0.0, stance, zeros, zeros))
-        self.backend.target_ticks(command.q.reshape(24))
+        self._step(Observation(0, 0.0, self.controller.stance().q.reshape(6, 4), zeros, zeros))
+
+    def _step(self, observation: Observation) -> tuple[Command, np.ndarray]:
+        """The controller's command for ``observation`` and its goal ticks (joint and tick limits: refused, not
+        clamped)."""
+        command = self.controller.step(observation)
+        return command, self.backend.target_ticks(command.q.reshape(24))
 
     def _homing_path(self, start: np.ndarray) -> np.ndarray:
         """Goal ticks of a straight line in joint space from ``start`` to the stance, the fastest joint at the
@@ -452,10 +455,9 @@ class _Walk:
             else:  # closed loop: the state read on the tick, the targets it leads to checked and sent at once
                 schedule.wait(tick)
                 state = self._read(tick, schedule)
-                command = self.controller.step(
+                command, ticks = self._step(
                     Observation(tick, tick * self.period, *(x.reshape(6, 4) for x in (state.q, state.omega, state.tau)))
                 )  # no foot sensors, no IMU
-                ticks = self.backend.target_ticks(command.q.reshape(24))  # joint and tick limits: refused, not clamped
                 t = schedule.leave(tick)  # the read and the step count against the deadline: checked as the goals leave
                 self.backend.send(ticks)
                 self.log.sent(tick, t, command, ticks)
