@@ -16,6 +16,7 @@ from hexgait.controllers.reflexes import PIECES, disabled_text, parse_disabled
 from hexgait.controllers.registry import make_controller
 from hexgait.errors import HexgaitError
 from hexgait.gait import GaitParameters, named_pattern, stability_margin
+from hexgait.kinematics.statics import gravity_in_legs, gravity_torques, point_jacobians
 
 RR = 5  # the rear right leg: the wave gait's first transfer, from tick 0 to 20
 LOAD = 10.0  # N on a foot on the ground
@@ -97,6 +98,42 @@ def test_a_foot_that_finds_a_hole_searches_down_while_the_others_hold_their_lift
     assert all(modes[k][rf] == SUPPORT for k in searching)
 
 
+def test_a_stance_foot_set_down_over_a_hole_searches_for_the_ground_before_the_walk_goes_on(robot):
+    gait = GaitParameters()
+    p = ReactiveParameters()
+    lf, bottom = 0, -gait.body_height - 0.08  # LF stands 80 mm above the ground under it
+    controller = ReactiveGait(robot, gait, ISOLATED)
+    phases, modes = [], []
+
+    def watch(c):
+        phases.append(c.phase.copy())
+        modes.append(list(c.mode))
+
+    commands = drive(controller, 40, lambda leg, foot: bottom if leg == lf else -gait.body_height, watch)
+    searching = [k for k, m in enumerate(modes) if m[lf] == SEARCH]
+    assert searching[0] == 0 and searching == list(range(len(searching)))  # from the first tick until it meets it
+    lowering = np.diff([commands[k].feet_body[lf, 2] for k in searching])
+    np.testing.assert_allclose(lowering, -p.search_speed / gait.rate, atol=1e-12)  # no wait: it stood there
+    lifted = [k for k in searching[1:] for leg in range(5) if modes[k][leg] == TRANSFER != modes[k - 1][leg]]
+    assert not lifted and len(searching) > 20  # no lift-off meanwhile, although RM's is due at tick 19
+    assert any(np.array_equal(phases[k], phases[k - 1]) for k in searching[1:])  # that one held
+    assert modes[-1][lf] == SUPPORT and commands[-1].feet_body[lf, 2] == pytest.approx(bottom - p.press, abs=0.005)
+    assert controller.roughness > 0.0  # the foot found the ground lower than expected
+
+
+def test_with_searching_off_a_stance_foot_over_a_hole_stays_where_it_was_set_down(robot):
+    gait = GaitParameters()
+    controller = ReactiveGait(robot, gait, ISOLATED | {"searching"})
+    modes = []
+    drive(
+        controller,
+        5,
+        lambda leg, foot: -gait.body_height - (0.03 if leg == 0 else 0.0),
+        lambda c: modes.append(c.mode[0]),
+    )
+    assert modes == [SUPPORT] * 5
+
+
 def test_a_swing_foot_that_hits_a_wall_retracts_lifts_higher_and_gets_over(robot):
     gait = GaitParameters()
     controller = ReactiveGait(robot, gait, ISOLATED)
@@ -170,6 +207,40 @@ def test_load_sharing_is_faster_on_rough_ground_than_on_even_ground(robot):
         rises.append(controller.feet[1, 2] - before[1, 2] - (controller.feet[4, 2] - before[4, 2]))
     p = ReactiveParameters()
     assert rises[0] < 0.0 and rises[1] == pytest.approx(rises[0] * p.load_compliance / p.even_compliance, rel=1e-9)
+
+
+def _feet_after_one_tick(controller, force_body):
+    """The foot targets after one tick of ``controller`` standing, whose feet feel ``force_body`` (6, 3) N, body
+    frame, through the joint torques that balance it (level body)."""
+    geometry, masses = controller.geometry, controller.masses
+    q = controller.stance().q
+    c, s = np.cos(geometry.yaw), np.sin(geometry.yaw)
+    x, y = force_body[:, 0], force_body[:, 1]
+    force_leg = np.stack([c * x + s * y, -s * x + c * y, force_body[:, 2]], axis=-1)
+    gravity = gravity_in_legs(None, geometry)
+    foot = point_jacobians(q, geometry)[:, 4]
+    tau = -(np.einsum("lij,li->lj", foot, force_leg) + gravity_torques(q, gravity, geometry, masses))
+    zeros = np.zeros((6, 4))
+    controller.step(Observation(0, 0.0, q, zeros, tau, force_body[:, 2], np.array([1.0, 0, 0, 0])))
+    return controller.feet.copy()
+
+
+@pytest.mark.parametrize("compliance", [1e-3, 3e-3])
+def test_stance_feet_give_way_to_the_forces_they_press_into_each_other_and_only_to_those(robot, compliance):
+    gait = GaitParameters()
+    off = frozenset(PIECES) - {"load_sharing"}
+    force = np.zeros((6, 3))
+    force[:, 2] = 10.0
+    force[:, 0] = 4.0  # every foot pushed forward as hard: a slope's share, which no foot gives way to
+    squeeze = np.array([0.0, 3.0, 0.0])
+    force[0] += squeeze  # the ground pushes LF and RF outward as hard: the legs press them against each other
+    force[3] -= squeeze
+    stiff = _feet_after_one_tick(ReactiveGait(robot, gait, off, ReactiveParameters(tangential_compliance=0.0)), force)
+    parameters = ReactiveParameters(tangential_compliance=compliance)
+    moved = _feet_after_one_tick(ReactiveGait(robot, gait, off, parameters), force) - stiff
+    internal = np.zeros((6, 3))
+    internal[0], internal[3] = squeeze, -squeeze  # RR, in transfer at tick 0, feels nothing and gives nothing
+    np.testing.assert_allclose(moved, compliance / gait.rate * internal, atol=1e-12)
 
 
 def test_the_reflex_counts_start_again_at_reset(robot):

@@ -74,33 +74,36 @@ _CLEAR = 0.15  # share of a transfer after which its foot is off the ground: con
 class ReactiveParameters:
     """The reactive controller's thresholds and gains (SI units).
 
-    ===================  ======  =======  ========================================================================
-    parameter            unit    default  meaning
-    ===================  ======  =======  ========================================================================
-    touchdown_share      —       0.25     normal force that makes a contact, as a share of weight / 6
-    liftoff_share        —       0.10     normal force that breaks it, likewise
-    press                m       0.001    how far below where it met the ground a foot joins the support
-    touch_tolerance      m       0.005    a foot that meets the ground this near its target stays on its target
-    search_speed         m/s     0.08     how fast a searching foot goes down
-    search_depth         m       0.10     how far below its planned touch-down a foot searches
-    elevator_lift        m       0.03     how much higher each retry of the elevator reflex goes
-    elevator_retract     m       0.02     how far back a foot that hit an obstacle goes
-    elevator_retries     —       3        retries of one transfer
-    obstacle_lag         m       0.03     a transfer foot this far behind its target has hit something
-    posture_time         s       0.5      time constant of the body's height and attitude correction
-    roughness_footholds  —       6        touch-downs the roughness is estimated over
-    raise_gain           —       1.5      the body is raised by this many times the roughness
-    max_raise            m       0.10     the most the body is raised above its height on rough ground
-    min_margin           m       0.01     the static margin a lift-off must leave
-    shift_speed          m/s     0.02     how fast the body shifts while a lift-off waits
-    max_delay            s       0.5      the longest a lift-off waits
-    load_compliance      m/N·s   1e-3     how fast a stance foot moves per newton off its share of the load, on
-                                          ground at least ``rough`` rough
-    even_compliance      m/N·s   3e-4     the same on even ground (roughness 0), linear in between
-    rough                m       0.01     the roughness from which the full ``load_compliance`` applies
-    load_deadband        —       0.5      a foot's load within this share of weight / 6 of its share is left alone
-    load_ratio           —       0.4      tangential-to-normal ratio above which a foot takes more load
-    ===================  ======  =======  ========================================================================
+    =====================  ======  =======  ========================================================================
+    parameter              unit    default  meaning
+    =====================  ======  =======  ========================================================================
+    touchdown_share        —       0.25     normal force that makes a contact, as a share of weight / 6
+    liftoff_share          —       0.10     normal force that breaks it, likewise
+    press                  m       0.001    how far below where it met the ground a foot joins the support
+    touch_tolerance        m       0.005    a foot that meets the ground this near its target stays on its target
+    search_speed           m/s     0.08     how fast a searching foot goes down
+    search_depth           m       0.10     how far below its planned touch-down a foot searches
+    elevator_lift          m       0.03     how much higher each retry of the elevator reflex goes
+    elevator_retract       m       0.02     how far back a foot that hit an obstacle goes
+    elevator_retries       —       3        retries of one transfer
+    obstacle_lag           m       0.03     a transfer foot this far behind its target has hit something
+    posture_time           s       0.5      time constant of the body's height and attitude correction
+    roughness_footholds    —       6        touch-downs the roughness is estimated over
+    raise_gain             —       1.0      the body is raised by this many times the roughness
+    max_raise              m       0.10     the most the body is raised above its height on rough ground
+    min_margin             m       0.01     the static margin a lift-off must leave
+    shift_speed            m/s     0.02     how fast the body shifts while a lift-off waits
+    max_delay              s       0.5      the longest a lift-off waits
+    load_compliance        m/N·s   1e-3     how fast a stance foot moves per newton off its share of the load, on
+                                            ground at least ``rough`` rough
+    even_compliance        m/N·s   3e-4     the same on even ground (roughness 0), linear in between
+    rough                  m       0.01     the roughness from which the full ``load_compliance`` applies
+    load_deadband          —       0.5      a foot's load within this share of weight / 6 of its share is left alone
+    load_ratio             —       0.4      tangential-to-normal ratio above which a foot takes more load
+    tangential_compliance  m/N·s   1e-3     how fast a stance foot moves along the ground per newton of the
+                                            tangential force it bears beyond its share (the feet pushing against
+                                            each other)
+    =====================  ======  =======  ========================================================================
     """
 
     touchdown_share: float = 0.25
@@ -115,7 +118,7 @@ class ReactiveParameters:
     obstacle_lag: float = 0.03
     posture_time: float = 0.5
     roughness_footholds: int = 6
-    raise_gain: float = 1.5
+    raise_gain: float = 1.0
     max_raise: float = 0.1
     min_margin: float = 0.01
     shift_speed: float = 0.02
@@ -125,6 +128,7 @@ class ReactiveParameters:
     rough: float = 0.01
     load_deadband: float = 0.5
     load_ratio: float = 0.4
+    tangential_compliance: float = 1e-3
 
 
 @dataclass
@@ -208,12 +212,16 @@ class ReactiveGait(Controller):
         self.sent_q, self.sent_feet = self.stance().q, self.feet.copy()
         self.counts = dict.fromkeys(EVENTS, 0)
         self.detector.reset()
+        self.seated = False  # whether the first tick has sent the stance's unloaded feet searching for the ground
 
     def events(self) -> dict[str, int]:
         return dict(self.counts)
 
     def step(self, observation: Observation) -> Command:
         senses = self._sense(observation)
+        if not self.seated and self.on("searching"):
+            self._seat()
+        self.seated = True
         self._react(senses)
         if self.on("posture"):
             self._hold_posture(senses)
@@ -236,6 +244,17 @@ class ReactiveGait(Controller):
         made, broken = self.detector.update(normal)
         com = tilt @ center_of_mass(observation.q, self.geometry, self.masses)
         return _Senses(tilt, feet_body @ tilt.T, feet_body, force, normal, made, broken, com)
+
+    def _seat(self) -> None:
+        """At the first tick, every stance foot that does not feel the ground searches for it, as a transfer's foot
+        does: on rough ground the robot was set down with some feet over holes, and a walk started on the feet that
+        happen to touch rocks and sags onto its belly. The schedule holds until they find it, and how far below the
+        expected ground they find it is the first estimate of the roughness."""
+        for leg in range(6):
+            if self.mode[leg] == SUPPORT and not self.detector.contact[leg]:
+                self.mode[leg] = SEARCH
+                self.floor[leg] = self.feet[leg, 2] - self.parameters.search_depth
+                self.searched[leg] = 2  # it has stood there: no ticks to wait for a contact to be sensed
 
     # Reflexes.
 
@@ -339,10 +358,18 @@ class ReactiveGait(Controller):
                 transfer.arc = TransferArc(ends[0], ends[1], transfer.arc.step_height)
 
     def _share_load(self, senses: _Senses) -> None:
-        """Admittance on the stance feet: each foot rises when it carries more than its share of the load and goes
-        down when it carries less. The shares are the least-squares distribution of the measured load that
-        balances the centre of mass over the feet (no idle foot where another could take the load), a foot whose
-        tangential-to-normal ratio exceeds the others' taking more."""
+        """Admittance on the stance feet, along the ground's normal and along the ground.
+
+        Along the normal, each foot rises when it carries more than its share of the load and goes down when it
+        carries less. The shares are the least-squares distribution of the measured load that balances the centre
+        of mass over the feet (no idle foot where another could take the load), a foot whose tangential-to-normal
+        ratio exceeds the others' taking more.
+
+        Along the ground, each loaded foot gives way to the part of its tangential force that is not its share of
+        the total (the share is in proportion to its normal load, so every foot bears the same tangential-to-normal
+        ratio). Stiff position servos on six feet press the stance's legs against each other through the ground;
+        those internal forces use up friction that the walk needs, on slopes and on the edges of rough cells, and
+        the servos' power. They sum to zero, so giving way to them moves no foot relative to the body on average."""
         support = np.array([m == SUPPORT for m in self.mode])  # an unloaded stance foot must take its share too
         if np.count_nonzero(support) < 4:
             return  # three feet carry the only loads that balance the body: nothing to share
@@ -354,8 +381,9 @@ class ReactiveGait(Controller):
         up = np.array([-plane[0], -plane[1], 1.0]) / math.hypot(plane[0], plane[1], 1.0)  # the ground's normal
         force = senses.force[support]
         along = force @ up
+        tangential = force - along[:, None] * up
         if np.all(along > 0.0):
-            ratio = np.linalg.norm(force - along[:, None] * up, axis=1) / along
+            ratio = np.linalg.norm(tangential, axis=1) / along
             excess = np.clip(ratio - self.parameters.load_ratio, 0.0, None)
             share = share * (1.0 + excess)
             share *= normal.sum() / max(float(share.sum()), 1e-9)
@@ -365,6 +393,11 @@ class ReactiveGait(Controller):
         compliance = p.even_compliance + (p.load_compliance - p.even_compliance) * min(1.0, self.roughness / p.rough)
         rise = compliance / self.gait.rate * error
         self.feet[support] += rise[:, None] * (senses.tilt.T @ up)
+        loaded = along > 0.0
+        if np.count_nonzero(loaded) >= 3:
+            ratio_vector = tangential[loaded].sum(axis=0) / along[loaded].sum()
+            internal = np.where(loaded[:, None], tangential - along[:, None] * ratio_vector, 0.0)
+            self.feet[support] += (p.tangential_compliance / self.gait.rate * internal) @ senses.tilt
 
     # Targets.
 
