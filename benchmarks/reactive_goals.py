@@ -19,7 +19,7 @@ walks that got somewhere, and the wall time per walk.
 Slopes, obstacles and single terrains also print each walk: its progress, and whether it fell or slipped (a slope
 is *climbed* when the walk neither falls nor slips, as in the slope study). Curbs, stairs and rock fields are the
 terrain kinds of ``--terrain``: ``curb:STEP:DISTANCE`` and ``stairs:STEP:TREAD:DISTANCE`` walked from each of
-``--headings`` (degrees), and ``rocks:STEP:CORRELATION:SEED`` over ``--seeds`` seeds.
+``--headings`` (degrees), and ``rocks:STEP:CORRELATION:SEED`` over ``--seeds`` seeds from ``--first-seed``.
 """
 
 from __future__ import annotations
@@ -113,7 +113,7 @@ def scenarios(args: argparse.Namespace) -> list[tuple[str, dict[str, Any]]]:
         common = {**base, "controller": controller, **senses}
         if args.kind == "rough":
             for height in args.height:
-                for seed in range(args.seeds):
+                for seed in range(args.first_seed, args.first_seed + args.seeds):
                     out.append((f"rough:{height:g} {label}", {**common, "rough_height": height, "seed": seed}))
         elif args.kind == "slope":
             for angle in args.angles:
@@ -125,7 +125,10 @@ def scenarios(args: argparse.Namespace) -> list[tuple[str, dict[str, Any]]]:
             out.append((f"{args.terrain} {label}", {**common, **terrain}))
         elif args.kind == "rocks":
             field = f"rocks:{args.step:g}:{args.correlation:g}"
-            out += [(f"{field} {label}", {**common, "terrain": f"{field}:{seed}"}) for seed in range(args.seeds)]
+            out += [
+                (f"{field} {label}", {**common, "terrain": f"{field}:{seed}"})
+                for seed in range(args.first_seed, args.first_seed + args.seeds)
+            ]
         else:
             step = obstacle(args)
             out += [(f"{step} {label}", {**common, "terrain": step, "heading_deg": a}) for a in args.headings]
@@ -153,6 +156,7 @@ def main() -> None:
     )
     parser.add_argument("--height", type=lambda t: [float(v) for v in t.split(",")], default=[0.1], help="m, rough")
     parser.add_argument("--seeds", type=int, default=20, help="rough terrains per height, rock fields (default 20)")
+    parser.add_argument("--first-seed", type=int, default=0, help="the first of the seeds (default 0)")
     parser.add_argument(
         "--angles", type=lambda t: [float(v) for v in t.split(",")], default=[30.0, 35.0, 40.0, 42.0, 45.0]
     )

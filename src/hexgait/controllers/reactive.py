@@ -7,7 +7,8 @@ can each be switched off (:data:`~hexgait.controllers.reflexes.PIECES`):
 
 - ``touchdown``: a transfer ends where the foot meets the ground (a contact made in its second half), early;
 - ``searching``: a foot that reaches its touch-down point without ground keeps lowering, down to a depth limit
-  (or as far as the leg reaches); meanwhile no other leg lifts off;
+  (or as far as the leg reaches); meanwhile no other leg lifts off. At the first tick, so does every stance foot
+  that does not feel the ground (the robot was set down with it over a hole);
 - ``elevator``: a foot that hits something in the first half of its transfer (a contact, or lagging behind its
   target) goes back a little, higher, and tries again on a higher arc;
 - ``posture``: the body is held at its height above the plane fitted through the stance feet, raised by the
@@ -16,7 +17,9 @@ can each be switched off (:data:`~hexgait.controllers.reflexes.PIECES`):
 - ``load_sharing``: an admittance on the stance feet drives each foot's load toward its share of the least-squares
   distribution that balances the body (no idle foot beside an overloaded one), a foot whose tangential-to-normal
   force ratio nears slipping taking more (forces estimated from the joint torques); it is three times faster on
-  rough ground than on even ground, where the stance targets already fit the ground;
+  rough ground than on even ground, where the stance targets already fit the ground. Along the ground, each foot
+  gives way to the tangential force it bears beyond its share, which stiff servos on an over-constrained stance
+  press into the ground;
 - ``stability``: a lift-off waits, the body shifting toward the rest of the support polygon, while the static
   margin without that leg would be below a minimum, or fewer feet than all but one of the schedule's supporting
   legs would be left loaded.
