@@ -42,6 +42,17 @@ def drive(controller, ticks, ground, watch=None):
     return commands
 
 
+def phases_and_modes():
+    """Lists of each tick's phases and leg modes, and the ``watch`` for :func:`drive` that fills them."""
+    phases, modes = [], []
+
+    def watch(c):
+        phases.append(c.phase.copy())
+        modes.append(list(c.mode))
+
+    return phases, modes, watch
+
+
 def flat(height):
     return lambda leg, foot: -height
 
@@ -80,11 +91,7 @@ def test_a_foot_that_finds_a_hole_searches_down_while_the_others_hold_their_lift
     p = ReactiveParameters()
     bottom = -gait.body_height - 0.08  # an 80 mm hole under RR's touch-down
     controller = ReactiveGait(robot, gait, ISOLATED)
-    phases, modes = [], []
-
-    def watch(c):
-        phases.append(c.phase.copy())
-        modes.append(list(c.mode))
+    phases, modes, watch = phases_and_modes()
 
     commands = drive(controller, 60, lambda leg, foot: bottom if leg == RR else -gait.body_height, watch)
     assert controller.events()["searching"] == 1
@@ -103,11 +110,7 @@ def test_a_stance_foot_set_down_over_a_hole_searches_for_the_ground_before_the_w
     p = ReactiveParameters()
     lf, bottom = 0, -gait.body_height - 0.08  # LF stands 80 mm above the ground under it
     controller = ReactiveGait(robot, gait, ISOLATED)
-    phases, modes = [], []
-
-    def watch(c):
-        phases.append(c.phase.copy())
-        modes.append(list(c.mode))
+    phases, modes, watch = phases_and_modes()
 
     commands = drive(controller, 40, lambda leg, foot: bottom if leg == lf else -gait.body_height, watch)
     searching = [k for k, m in enumerate(modes) if m[lf] == SEARCH]

@@ -255,9 +255,7 @@ class ReactiveGait(Controller):
         expected ground they find it is the first estimate of the roughness."""
         for leg in range(6):
             if self.mode[leg] == SUPPORT and not self.detector.contact[leg]:
-                self.mode[leg] = SEARCH
-                self.floor[leg] = self.feet[leg, 2] - self.parameters.search_depth
-                self.searched[leg] = 2  # it has stood there: no ticks to wait for a contact to be sensed
+                self._search(leg, searched=2)  # it has stood there: no ticks to wait for a contact to be sensed
 
     # Reflexes.
 
@@ -496,12 +494,16 @@ class ReactiveGait(Controller):
         if transfer.elapsed < transfer.duration:
             return
         if self.on("searching") and not self.detector.contact[leg]:
-            self.mode[leg] = SEARCH
-            self.transfers[leg] = None
-            self.floor[leg] = self.feet[leg, 2] - self.parameters.search_depth
-            self.searched[leg] = 0
+            self._search(leg, searched=0)
             return
         self._touch_down(leg)
+
+    def _search(self, leg: int, searched: int) -> None:
+        """The leg's foot starts searching down from its target, ``searched`` ticks already counted."""
+        self.mode[leg] = SEARCH
+        self.transfers[leg] = None
+        self.floor[leg] = self.feet[leg, 2] - self.parameters.search_depth
+        self.searched[leg] = searched
 
     def _lower(self, leg: int) -> None:
         """A searching foot goes down. One that has just ended its arc first holds its touch-down point for the two
