@@ -8,10 +8,12 @@ from hexgait.kinematics import (
     KNEE_DOWN,
     KNEE_UP,
     body_to_leg,
+    body_vectors_to_leg,
     forward_kinematics,
     inverse_kinematics,
     leg_to_body,
     leg_transforms,
+    leg_vectors_to_body,
 )
 
 LEGS = st.integers(0, 5)
@@ -122,6 +124,17 @@ def test_eq1_transform_matrix_and_its_inverse(geometry, leg, p):
     transform = leg_transforms(geometry, leg)
     np.testing.assert_allclose(transform @ np.append(p, 1.0), np.append(leg_to_body(p, geometry, leg), 1.0), atol=1e-15)
     np.testing.assert_allclose(body_to_leg(leg_to_body(p, geometry, leg), geometry, leg), p, atol=1e-15)
+
+
+@settings(max_examples=100, deadline=None)
+@given(v=st.lists(st.tuples(*[st.floats(-10, 10)] * 3), min_size=6, max_size=6))
+def test_vectors_turn_with_eq1s_rotation_and_back(geometry, v):
+    """A vector (a force) turns as the difference of two points does: Eq. 1's rotation, not its translation."""
+    v = np.array(v)
+    legs = np.arange(6)
+    turned = leg_to_body(v, geometry, legs) - leg_to_body(np.zeros((6, 3)), geometry, legs)
+    np.testing.assert_allclose(leg_vectors_to_body(v, geometry), turned, atol=1e-12)
+    np.testing.assert_allclose(body_vectors_to_leg(leg_vectors_to_body(v, geometry), geometry), v, atol=1e-12)
 
 
 def test_unknown_leg_names_the_valid_ones(geometry):

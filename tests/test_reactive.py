@@ -16,6 +16,7 @@ from hexgait.controllers.reflexes import PIECES, disabled_text, parse_disabled
 from hexgait.controllers.registry import make_controller
 from hexgait.errors import HexgaitError
 from hexgait.gait import GaitParameters, named_pattern, stability_margin
+from hexgait.kinematics.frames import body_vectors_to_leg
 from hexgait.kinematics.statics import gravity_in_legs, gravity_torques, point_jacobians
 
 RR = 5  # the rear right leg: the wave gait's first transfer, from tick 0 to 20
@@ -217,9 +218,7 @@ def _feet_after_one_tick(controller, force_body):
     frame, through the joint torques that balance it (level body)."""
     geometry, masses = controller.geometry, controller.masses
     q = controller.stance().q
-    c, s = np.cos(geometry.yaw), np.sin(geometry.yaw)
-    x, y = force_body[:, 0], force_body[:, 1]
-    force_leg = np.stack([c * x + s * y, -s * x + c * y, force_body[:, 2]], axis=-1)
+    force_leg = body_vectors_to_leg(force_body, geometry)
     gravity = gravity_in_legs(None, geometry)
     foot = point_jacobians(q, geometry)[:, 4]
     tau = -(np.einsum("lij,li->lj", foot, force_leg) + gravity_torques(q, gravity, geometry, masses))

@@ -4,7 +4,13 @@ Every function is vectorised with NumPy over any batch of points and legs: ``poi
 ``legs`` (leg indices in :data:`hexgait.LEG_NAMES` order) broadcasts against ``points.shape[:-1]``.
 """
 
-from hexgait.kinematics.frames import body_to_leg, leg_to_body, leg_transforms, leg_vectors_to_body
+from hexgait.kinematics.frames import (
+    body_to_leg,
+    body_vectors_to_leg,
+    leg_to_body,
+    leg_transforms,
+    leg_vectors_to_body,
+)
 from hexgait.kinematics.geometry import LegGeometry
 from hexgait.kinematics.leg import (
     KNEE_DOWN,
@@ -21,6 +27,7 @@ __all__ = [
     "LegGeometry",
     "MassModel",
     "body_to_leg",
+    "body_vectors_to_leg",
     "center_of_mass",
     "forward_kinematics",
     "inverse_kinematics",

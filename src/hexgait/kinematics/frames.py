@@ -50,6 +50,15 @@ def leg_vectors_to_body(vectors: np.ndarray, geometry: LegGeometry) -> np.ndarra
     return np.stack([c * x - s * y, s * x + c * y, vectors[..., 2]], axis=-1)
 
 
+def body_vectors_to_leg(vectors: np.ndarray, geometry: LegGeometry) -> np.ndarray:
+    """Vectors given in the body frame, one for each leg, (..., 6, 3), turned into each leg's frame: the inverse of
+    :func:`leg_vectors_to_body`."""
+    vectors = np.asarray(vectors, dtype=float)
+    c, s = np.cos(geometry.yaw), np.sin(geometry.yaw)
+    x, y = vectors[..., 0], vectors[..., 1]
+    return np.stack([c * x + s * y, -s * x + c * y, vectors[..., 2]], axis=-1)
+
+
 def _rotation_and_offset(geometry: LegGeometry, index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     # The rotation and translation blocks of T_0,i; applying them directly avoids 4-vectors in the batch.
     yaw = geometry.yaw[index]

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from hexgait.kinematics.frames import body_vectors_to_leg
 from hexgait.kinematics.geometry import LegGeometry
 from hexgait.kinematics.leg import joint_positions
 from hexgait.kinematics.mass import MassModel
@@ -65,8 +66,7 @@ def gravity_in_legs(orientation: np.ndarray | None, geometry: LegGeometry) -> np
     when there is no IMU (``None``)."""
     down = np.array([0.0, 0.0, -GRAVITY])
     body = down if orientation is None else quaternion_matrix(orientation).T @ down
-    c, s = np.cos(geometry.yaw), np.sin(geometry.yaw)
-    return np.stack([c * body[0] + s * body[1], -s * body[0] + c * body[1], np.full(6, body[2])], axis=-1)
+    return body_vectors_to_leg(np.broadcast_to(body, (6, 3)), geometry)
 
 
 def estimated_foot_forces(
