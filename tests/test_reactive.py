@@ -156,6 +156,33 @@ def test_a_swing_foot_that_hits_a_wall_retracts_lifts_higher_and_gets_over(robot
     assert controller.mode[RR] != TRANSFER and commands[-1].feet_body[RR, 2] == pytest.approx(-gait.body_height)
 
 
+def test_the_contact_that_sent_a_foot_back_is_not_taken_for_a_second_obstacle(robot):
+    """The wall's contact is still sensed for two ticks after the foot has left it (a late, slow reading): one
+    retry, one lift higher, gets over the wall, and the lingering contact sends the foot neither back nor higher
+    again."""
+    gait = GaitParameters()
+    controller = ReactiveGait(robot, gait, ISOLATED)
+    home, touchdown = controller.generator.home[RR], controller.generator.touchdown[RR]
+    wall_x, wall_top = (home[0] + touchdown[0]) / 2.0, -gait.body_height + 0.035
+    lingering = [0]  # ticks for which RR's contact is still sensed
+
+    def ground(leg, foot):
+        if leg != RR:
+            return -gait.body_height
+        near = wall_x - 0.005 <= foot[0] <= wall_x + 0.005
+        if near and foot[2] <= wall_top:
+            lingering[0] = 2
+        elif lingering[0] > 0:
+            lingering[0] -= 1
+            return np.inf
+        return wall_top if near else -gait.body_height
+
+    commands = drive(controller, 60, ground)
+    assert controller.events()["elevator"] == 1
+    apex = max(c.feet_body[RR, 2] for c in commands[: 2 * gait.transfer_ticks])
+    assert wall_top < apex < wall_top + 2 * controller.parameters.elevator_lift  # one lift higher, not two
+
+
 def test_a_lift_off_waits_while_the_support_left_would_not_hold_the_body(robot):
     gait = GaitParameters()
     controller = ReactiveGait(robot, gait, ISOLATED | {"searching"})

@@ -142,7 +142,6 @@ class _Transfer:
     arc: TransferArc
     elapsed: int
     duration: int
-    clearance: float
     retries: int = 0
     lifted: bool = False
 
@@ -208,7 +207,7 @@ class ReactiveGait(Controller):
         for leg in map(int, np.flatnonzero(self.phase < g.transfer_ticks)):
             remaining = int(g.transfer_ticks - self.phase[leg])
             self.mode[leg] = TRANSFER
-            self.transfers[leg] = _Transfer(self._arc(self.feet[leg], leg, g.step_height), 0, remaining, g.step_height)
+            self.transfers[leg] = _Transfer(self._arc(self.feet[leg], leg, g.step_height), 0, remaining)
         self.searched = np.zeros(6, dtype=int)  # ticks each searching foot has searched
         self.floor = np.full(6, -np.inf)  # how low each searching foot may go, body frame, m
         self.delay = 0  # ticks the lift-off due now has waited
@@ -295,23 +294,28 @@ class ReactiveGait(Controller):
         return float((self.sent_feet[leg, :2] - senses.feet_body[leg, :2]) @ direction / length)
 
     def _elevate(self, leg: int, transfer: _Transfer, senses: _Senses) -> None:
-        """The elevator reflex: back a little and up from where the foot is, then a higher arc to the touch-down."""
+        """The elevator reflex: back a little and up from where the foot is, then an arc whose midpoint is
+        ``elevator_lift`` above the higher of the last arc's midpoint and the point the foot hit. The retry counts a
+        contact again only once its foot has been sensed off the ground: the one that sent it back is still sensed
+        for a tick or two, and is not a second obstacle."""
         p = self.parameters
         arc = transfer.arc
         direction = arc.touchdown - arc.liftoff
         direction[2] = 0.0
         length = float(np.linalg.norm(direction))
         back = direction / length * p.elevator_retract if length > 1e-6 else np.zeros(3)
-        start = senses.feet_body[leg] - back + np.array([0.0, 0.0, p.elevator_lift])
-        clearance = transfer.clearance + p.elevator_lift
+        hit = senses.feet_body[leg]
+        middle = max(float(arc.at(0.5)[2]), float(hit[2])) + p.elevator_lift
+        start = hit - back + np.array([0.0, 0.0, p.elevator_lift])
+        clearance = middle - max(float(start[2]), float(arc.touchdown[2]))
         remaining = max(transfer.duration - transfer.elapsed, math.ceil(self.gait.transfer_ticks / 2))
         self.transfers[leg] = replace(
             transfer,
             arc=_arc(start, arc.touchdown, clearance),
             elapsed=0,
             duration=remaining,
-            clearance=clearance,
             retries=transfer.retries + 1,
+            lifted=False,
         )
         self.feet[leg] = start
         self.counts["elevator"] += 1
@@ -527,7 +531,7 @@ class ReactiveGait(Controller):
         clearance = self.gait.step_height + (self.roughness if self.on("posture") else 0.0)
         self.mode[leg] = TRANSFER
         arc = self._arc(self.feet[leg], leg, clearance)
-        self.transfers[leg] = _Transfer(arc, 0, self.gait.transfer_ticks, clearance)
+        self.transfers[leg] = _Transfer(arc, 0, self.gait.transfer_ticks)
 
     def _arc(self, liftoff: np.ndarray, leg: int, clearance: float) -> TransferArc:
         """The transfer arc from ``liftoff`` to the leg's touch-down point: on the nominal ground or, with posture
@@ -559,5 +563,6 @@ def _balanced_shares(feet: np.ndarray, load: float) -> np.ndarray:
 
 
 def _arc(liftoff: np.ndarray, touchdown: np.ndarray, clearance: float) -> TransferArc:
-    """A transfer arc whose apex is ``clearance`` above the higher of its two ends."""
+    """A transfer arc whose midpoint is ``clearance`` above the higher of its two ends (where they differ in height,
+    the half-ellipse peaks a little higher, nearer the higher end)."""
     return TransferArc(liftoff, touchdown, clearance + abs(float(touchdown[2] - liftoff[2])) / 2.0)
