@@ -61,6 +61,11 @@ def test_every_compared_controller_walks_every_terrain_and_the_reactive_one_its_
     assert len(plain) == len(by_controller["fixed"]) > 0
     assert {s.get("reactive_disable") for s in by_controller["reactive"]} == {None, *PIECES}
     assert any(s.get("sensing") == "estimated" and s["sensor_delay"] == 0.02 for s in by_controller["reactive"])
+    real = [(s["sensing"], s["sensor_delay"]) for s in by_controller["reactive"] if s.get("servo") == "mx106"]
+    assert sorted(real) == [("estimated", 0.02), ("ideal", 0.0)]  # the sensing again, with the real servo's law
+    tiny, _ = study_scenarios(TinyRough(), quick=True, controllers=("reactive",))
+    assert {s["servo"] for s in tiny} == {"mx106"}  # a study on that law already: its sensing walks once
+    assert [s["sensing"] for s in tiny if "sensing" in s] == ["estimated"]
     assert {terrain_group({"rough_height": None, **s}) for s in plain if "terrain" in s} >= {
         "rocks:0.15:0.25",
         "blocks:0.05:0.15",
@@ -141,3 +146,19 @@ def test_the_paper_claim_walks_the_fixed_gait_whatever_the_controllers(controlle
     scenarios, _ = study_scenarios(Rough(), quick=True, controllers=controllers)
     paper = [s for s in scenarios if "cycles" not in s]
     assert paper and all("controller" not in s for s in paper)
+
+
+def test_the_real_servos_sensing_walks_are_labelled_apart_and_not_taken_for_the_plain_ones():
+    base = {"cycles": 2, "controller": "reactive", "reactive_disable": "none", "rough_height": 0.1, "seed": 0}
+    base |= {"status": "ok", "fell": False, "progress": 1.0, "lateral_deviation_m": 0.0, "heading_change_deg": 0.0}
+    base |= {"sum_rms_power_w": 1.0, "cost_of_transport": 1.0, "commanded_distance_m": 0.3, "terrain": "rough:0.1:0"}
+    paper = {**base, "cycles": 1, "controller": "fixed", "servo": "coppeliasim", "sensing": "ideal", "sensor_delay": 0}
+    plain = {**base, "servo": "coppeliasim", "sensing": "ideal", "sensor_delay": 0.0}
+    sensings = (("ideal", 0.0), ("estimated", 0.02))
+    real = [{**base, "servo": "mx106", "sensing": m, "sensor_delay": d} for m, d in sensings]
+    findings = Rough().analyse([paper, plain, *real])
+    assert findings["closed_loop"]["reactive"]["rough:0.1"]["runs"] == 1
+    assert set(findings["sensing"]) == {
+        "ideal, 0 ms, mx106 servos on rough:0.1",
+        "estimated, 20 ms, mx106 servos on rough:0.1",
+    }

@@ -5,7 +5,8 @@ an ensemble of seeds per altitude with confidence intervals (single rough walks 
 it. The closed-loop part: every compared controller walks :attr:`Plan.cycles` cycles on the paper's altitudes, a
 smoothed rock field, a random block field, a curb and stairs (these two from several start headings); then the
 reactive controller with each of its pieces switched off in turn (the ablation) and with foot forces estimated
-from the joint torques and read late (the sensing comparison).
+from the joint torques and read late (the sensing comparison), with the study's servo law and with the MX-106's
+(:data:`REAL_SERVO`), whose torques tell a moving leg's load as the real servos' readings do.
 
 A walk *passes* when it does not fall, covers :data:`PROGRESS_BAND` of the commanded travel, and drifts sideways by
 at most :data:`LATERAL_SHARE` of it. A row's part and group follow from its parameters alone, so the findings are a
@@ -23,6 +24,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from hexgait.controllers.reflexes import PIECES
+from hexgait.settings import WalkSettings
 from hexgait.studies.statistics import SIGNIFICANCE, mean_interval, more_often, wilson_interval
 from hexgait.studies.study import Claim, Row, Study, ok_rows
 
@@ -36,6 +38,8 @@ BLOCKS = "blocks:0.05:0.15"  # blocks up to 50 mm with vertical sides, 150 mm sq
 CURB = "curb:0.1:0.25"  # 100 mm, its edge just ahead of the front feet: they climb it, then the middle legs
 STAIRS = "stairs:0.06:0.2:0.25"  # 60 mm risers, 200 mm treads, the first edge where the curb's is
 SENSING = {"sensing": "estimated", "sensor_delay": 0.02}  # no foot sensors, every reading 20 ms old
+IDEAL = {"sensing": "ideal", "sensor_delay": 0.0}
+REAL_SERVO = "mx106"  # the MX-106 firmware's law; the paper's drives a moving joint at its torque limit
 DEFAULT_CONTROLLERS = ("fixed", "reactive")
 
 
@@ -126,9 +130,24 @@ def _closed_loop(row: Row) -> bool:
     return row["cycles"] != PAPER_CYCLES
 
 
-def _plain(row: Row) -> bool:
-    """Every piece on, ideal sensors: the controller as it is."""
-    return row["reactive_disable"] == "none" and row["sensing"] == "ideal" and row["sensor_delay"] == 0
+def _plain(row: Row, servo: str) -> bool:
+    """Every piece on, ideal sensors, the study's ``servo`` law: the controller as it is."""
+    return (
+        row["reactive_disable"] == "none"
+        and row["sensing"] == "ideal"
+        and row["sensor_delay"] == 0
+        and row["servo"] == servo
+    )
+
+
+def _study_servo(rows: list[Row]) -> str:
+    """The servo law of the study's walks: that of its paper's part."""
+    return next((r["servo"] for r in rows if not _closed_loop(r)), WalkSettings.servo)
+
+
+def _sensing_label(row: Row, servo: str) -> str:
+    label = f"{row['sensing']}, {row['sensor_delay'] * 1000:g} ms"
+    return label if row["servo"] == servo else f"{label}, {row['servo']} servos"
 
 
 def _grouped(rows: list[Row], keep: Callable[[Row], bool], key: Callable[[Row], Any]) -> dict[Any, list[Row]]:
@@ -174,31 +193,53 @@ class Rough(Study):
                 for h in plan.ablation_heights
                 for s in plan.seeds
             ]
+            sensings = [SENSING]
+            if fixed.get("servo", WalkSettings.servo) != REAL_SERVO:
+                sensings += [{**IDEAL, "servo": REAL_SERVO}, {**SENSING, "servo": REAL_SERVO}]
             walks += [
-                {**reactive, **SENSING, "rough_height": h, "seed": s} for h in plan.sensing_heights for s in plan.seeds
+                {**reactive, **sensing, "rough_height": h, "seed": s}
+                for sensing in sensings
+                for h in plan.sensing_heights
+                for s in plan.seeds
             ]
         return _unique(claim + walks)
 
     def swept(self, quick: bool) -> set[str]:
-        return {"rough_height", "seed", "terrain", "heading_deg", "cycles", "controller", "reactive_disable", *SENSING}
+        swept = {"rough_height", "seed", "terrain", "heading_deg", "cycles", "controller", "reactive_disable"}
+        return swept | set(SENSING) | {"servo"}
 
     def axes(self) -> list[str]:
-        return ["controller", "cycles", "terrain", "heading_deg", "reactive_disable", "sensing", "sensor_delay"]
+        return [
+            "controller",
+            "cycles",
+            "terrain",
+            "heading_deg",
+            "reactive_disable",
+            "sensing",
+            "sensor_delay",
+            "servo",
+        ]
 
     def analyse(self, rows: list[Row]) -> dict[str, Any]:
+        servo = _study_servo(rows)
         claim = _grouped(rows, lambda r: not _closed_loop(r), lambda r: r["rough_height"])
-        loop = _grouped(rows, lambda r: _closed_loop(r) and _plain(r), lambda r: (r["controller"], terrain_group(r)))
+        loop = _grouped(
+            rows, lambda r: _closed_loop(r) and _plain(r, servo), lambda r: (r["controller"], terrain_group(r))
+        )
         ablation = _grouped(
             rows,
-            lambda r: _closed_loop(r) and r["reactive_disable"] != "none",
+            lambda r: _closed_loop(r) and r["reactive_disable"] != "none" and r["servo"] == servo,
             lambda r: (r["reactive_disable"], terrain_group(r)),
         )
         sensing = _grouped(
             rows,
             lambda r: (
-                _closed_loop(r) and r["controller"] == "reactive" and r["reactive_disable"] == "none" and not _plain(r)
+                _closed_loop(r)
+                and r["controller"] == "reactive"
+                and r["reactive_disable"] == "none"
+                and not _plain(r, servo)
             ),
-            lambda r: (f"{r['sensing']}, {r['sensor_delay'] * 1000:g} ms", terrain_group(r)),
+            lambda r: (_sensing_label(r, servo), terrain_group(r)),
         )
         by_controller: dict[str, dict[str, Any]] = {}
         for (controller, terrain), summary in _summaries(loop).items():
@@ -350,6 +391,11 @@ def _closed_loop_tables(rows: list[Row], findings: dict[str, Any]) -> list[str]:
         lines += [
             "",
             "### Sensing: estimated foot forces and late readings beside ideal foot sensors",
+            "",
+            "Estimated: each foot's force from the joint torques through the leg Jacobian, every reading 20 ms old. "
+            f"The rows marked {REAL_SERVO} walk with the MX-106 firmware's servo law, whose torques tell a moving "
+            "leg's load as the real servos' load readings do; the paper's law drives a moving joint at its torque "
+            "limit, so there a swinging foot's estimate reads tens of newtons.",
             "",
             "| reactive controller | pass | progress | fell | CoT |",
             "| --- | --- | --- | --- | --- |",
