@@ -63,9 +63,10 @@ def test_every_compared_controller_walks_every_terrain_and_the_reactive_one_its_
     assert any(s.get("sensing") == "estimated" and s["sensor_delay"] == 0.02 for s in by_controller["reactive"])
     real = [(s["sensing"], s["sensor_delay"]) for s in by_controller["reactive"] if s.get("servo") == "mx106"]
     assert sorted(real) == [("estimated", 0.02), ("ideal", 0.0)]  # the sensing again, with the real servo's law
-    tiny, _ = study_scenarios(TinyRough(), quick=True, controllers=("reactive",))
-    assert {s["servo"] for s in tiny} == {"mx106"}  # a study on that law already: its sensing walks once
-    assert [s["sensing"] for s in tiny if "sensing" in s] == ["estimated"]
+    for study, overrides in ((TinyRough(), {}), (Rough(), {"servo": "mx106"})):  # `study rough --servo mx106`
+        on_it, _ = study_scenarios(study, quick=True, overrides=overrides, controllers=("reactive",))
+        assert {s["servo"] for s in on_it} == {"mx106"}  # a study on that law already: its sensing walks once
+        assert [s["sensing"] for s in on_it if "sensing" in s] == ["estimated"]
     assert {terrain_group({"rough_height": None, **s}) for s in plain if "terrain" in s} >= {
         "rocks:0.15:0.25",
         "blocks:0.05:0.15",

@@ -205,8 +205,8 @@ class Rough(Study):
         return _unique(claim + walks)
 
     def swept(self, quick: bool) -> set[str]:
-        swept = {"rough_height", "seed", "terrain", "heading_deg", "cycles", "controller", "reactive_disable"}
-        return swept | set(SENSING) | {"servo"}
+        # not the servo: a study fixed to one law walks its sensing comparison with that law alone
+        return {"rough_height", "seed", "terrain", "heading_deg", "cycles", "controller", "reactive_disable", *SENSING}
 
     def axes(self) -> list[str]:
         return [
