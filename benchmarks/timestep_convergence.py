@@ -31,9 +31,9 @@ creep less than 1 mm per 6 s.
 A stability scan runs each candidate on flat at the ``--coarse-steps`` above its ladder: a simulation that diverges
 (``DivergenceError``) or that returns nonsense is reported, not hidden.
 
-The default proposed per candidate is its coarsest step whose criterion metrics, and those of every finer step,
-are within 2 % of a converged reference on flat, slope:20 and slope:35, and whose creep is below 1 mm; across
-candidates, the fastest of those (timed after the study, one walk at a time, interleaved, best of
+The default proposed per candidate is its coarsest step whose criterion metrics, and those of every finer step of
+its halving ladder, are within 2 % of a converged reference on flat, slope:20 and slope:35, and whose creep is
+below 1 mm; across candidates, the fastest of those (timed after the study, one walk at a time, interleaved, best of
 ``--timing-repeats``, together with the first release's default for the ratio; the choice goes by this process's
 CPU time, which another job on a shared machine disturbs far less than the wall time, and both are reported).
 ``--start-ensemble`` adds a second verdict, in which the terrains it shows to be ill-conditioned are left to
@@ -42,8 +42,13 @@ ensembles (like rough ground) instead of single-walk convergence.
 Formulations are tried by wrapping ``hexgait.physics.simulation.build_scene`` (and, for steps below the 10 µs it
 accepts, setting the step after compiling). ``first-release`` below is the first release's formulation
 (implicitfast with 3 noslip iterations at 0.25 ms / 2 ms); the library's default now is ``rk4+impratio100`` at
-1 ms for ``coppeliasim`` and ``implicitfast+impratio100`` at 2.5 ms for ``mx106`` (docs/physics.md; 1.25 ms, an
-earlier choice for ``coppeliasim``, is kept in its ladder: it misses slope:20 by 4 %).
+2 ms for ``coppeliasim`` and ``implicitfast+impratio100`` at 2.5 ms for ``mx106`` (docs/physics.md). The
+``coppeliasim`` ladder also walks 1.25, 0.625 and 0.3125 ms, steps between the halvings: on slope:20 they show how
+much one walk there depends on the step itself (1.25 ms takes another branch of the stance, 15 % less electrical
+energy).
+
+The metrics integrate each physics step by the trapezoidal rule (``hexgait.metrics.step_integral``); before
+2026-12-21 they summed the step-start samples, which put 2 ms 2.2 % high in electrical energy on flat ground.
 """
 
 from __future__ import annotations
@@ -122,7 +127,7 @@ CANDIDATES: dict[str, Candidate] = {
     "rk4+impratio100": Candidate(
         {"integrator": "rk4", "noslip_iterations": 0, "impratio": 100.0},
         {"coppeliasim": 0.002, "mx106": 0.005},
-        extra={"coppeliasim": (0.00125,)},
+        extra={"coppeliasim": (0.00125, 0.000625, 0.0003125)},
     ),
     "rk4+impratio1000": Candidate(
         {"integrator": "rk4", "noslip_iterations": 0, "impratio": 1000.0},
@@ -443,10 +448,12 @@ class Study:
         return True, ""
 
     def passes(self, candidate: str, dt: float, exempt: bool = False) -> tuple[bool, str]:
-        """Accurate at this step and at every finer step short of the reference (no lucky point of a
-        non-monotone curve), and creeping less than CREEP_LIMIT at this step."""
-        steps = self.steps(candidate)
-        for finer in [s for s in steps[:-1] if s <= dt]:
+        """Accurate at this step and at every finer step of the halving ladder short of the reference (no lucky
+        point of a non-monotone curve), and creeping less than CREEP_LIMIT at this step. The extra steps between
+        the ladder's are reported and may be picked themselves, but do not judge the others (docs/physics.md: on a
+        slope some of them take another branch of the over-constrained stance)."""
+        ladder = self.ladder(candidate)
+        for finer in [dt, *(s for s in ladder[:-1] if s < dt)]:
             ok, reason = self.accurate(candidate, finer, exempt)
             if not ok:
                 return False, reason if finer == dt else f"at {finer * 1000:g} ms: {reason}"
@@ -866,6 +873,11 @@ def main() -> None:
     parser.add_argument("--cache", type=Path, default=None, help="JSON lines file: reuse and extend finished walks")
     parser.add_argument("--json", type=Path, default=None, help="write the summary here")
     parser.add_argument("--markdown", action="store_true", help="print tables as markdown")
+    parser.add_argument(
+        "--without-baseline",
+        action="store_true",
+        help=f"do not walk {TODAY}'s ladder (it is still timed, for the speed ratios): a scan of more terrains",
+    )
     args = parser.parse_args()
 
     def names(text: str) -> list[str]:
@@ -876,7 +888,7 @@ def main() -> None:
         return found
 
     candidates, screened, rough = names(args.candidates), names(args.screen), names(args.rough_candidates)
-    if TODAY not in candidates:
+    if TODAY not in candidates and not args.without_baseline:
         candidates.insert(0, TODAY)  # the baseline of every ratio
     terrains = [t.strip() for t in args.terrains.split(",") if t.strip()]
     servos = [s.strip() for s in args.servo.split(",")]

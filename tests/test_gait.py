@@ -4,7 +4,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from hexgait.description import LEG_NAMES
-from hexgait.errors import GaitError
+from hexgait.errors import GaitError, UnreachableError
 from hexgait.gait import (
     GAIT_NAMES,
     GaitGenerator,
@@ -143,3 +143,48 @@ def test_custom_pattern_and_bad_gaits(robot):
         GaitParameters(cycle_time=6.01)
     with pytest.raises(GaitError, match="support phase must last a whole number"):
         GaitParameters(pattern=named_pattern("wave", 0.8137))
+
+
+@settings(max_examples=15, deadline=None)
+@given(gait=st.sampled_from(GAIT_NAMES), vx=st.floats(-0.02, 0.02), yaw_rate=st.floats(-0.02, 0.02))
+def test_the_ticks_solved_at_once_are_those_stepped_one_by_one(robot, gait, vx, yaw_rate):
+    generator = GaitGenerator(robot, GaitParameters(pattern=named_pattern(gait), velocity=(vx, 0.0), yaw_rate=yaw_rate))
+    ticks = generator.parameters.ticks_per_cycle + 7
+    contact, feet, q = generator.ticks(ticks)
+    samples = [generator.step() for _ in range(ticks)]  # ticks() leaves the generator reset
+    assert np.array_equal(contact, [s.contact for s in samples])
+    assert np.array_equal(feet, [s.feet_body for s in samples])
+    assert np.array_equal(q, [s.q for s in samples])  # bit for bit: the same IK, batched
+
+
+def test_an_unreachable_tick_solved_at_once_names_its_own_time(robot):
+    generator = GaitGenerator(robot, GaitParameters(velocity=(0.05, 0.0)))  # a stroke too long for the reach
+    with pytest.raises(UnreachableError, match=r"at t = [1-9]\d*\.\d{3} s") as batched:  # not the first tick
+        generator.ticks(generator.parameters.ticks_per_cycle)
+    with pytest.raises(UnreachableError) as stepped:
+        for _ in range(generator.parameters.ticks_per_cycle):
+            generator.step()
+    assert str(batched.value) == str(stepped.value)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.lists(st.tuples(st.floats(-1, 1), st.floats(-1, 1)), min_size=3, max_size=6, unique=True),
+    st.tuples(st.floats(-1, 1), st.floats(-1, 1)),
+)
+def test_the_margin_is_the_distance_to_the_support_polygon_signed_by_inside(feet, com):
+    from hypothesis import assume
+    from scipy.spatial import ConvexHull, QhullError
+
+    points, point = np.array(feet), np.array(com)
+    try:
+        hull = ConvexHull(points)
+    except QhullError:
+        assume(False)  # feet on one line: no polygon (the geometry test covers two feet)
+    assume(hull.volume > 1e-6)
+    corners = points[hull.vertices]
+    edges = np.roll(corners, -1, axis=0) - corners
+    along = np.clip(np.einsum("ij,ij->i", point - corners, edges) / np.einsum("ij,ij->i", edges, edges), 0, 1)
+    distance = np.linalg.norm(point - corners - along[:, None] * edges, axis=1).min()
+    inside = np.all(hull.equations[:, :2] @ point + hull.equations[:, 2] <= 0)
+    assert stability_margin(point, points) == pytest.approx(distance if inside else -distance, abs=1e-12)

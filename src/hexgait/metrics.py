@@ -1,12 +1,16 @@
 """What a walk is judged by, computed from its recording over the measured window (after settling and warm-up).
 Physical quantities only: what the run cost the computer is :class:`~hexgait.physics.simulation.RunStatistics`.
 
-With τ_j, ω_j the torque and speed of motor j sampled every physics step dt over a window of duration T:
+With τ_j, ω_j the torque and speed of motor j over a window of duration T, ∫ a time integral over it:
 
-- ``sum_rms_power_w`` (the paper's metric) = Σ_j sqrt(mean_t (τ_j ω_j)²)
-- ``energy_j`` = Σ_t Σ_j |τ_j ω_j| dt; ``positive_work_j`` = Σ_t Σ_j max(τ_j ω_j, 0) dt
-- ``electrical_energy_j`` = Σ_t Σ_j max(P_j, 0) dt with P = I² R + Ke I ω, I = τ / Kt (:mod:`hexgait.servos.base`);
+- ``sum_rms_power_w`` (the paper's metric) = Σ_j sqrt(∫ (τ_j ω_j)² dt / T)
+- ``energy_j`` = Σ_j ∫ |τ_j ω_j| dt; ``positive_work_j`` = Σ_j ∫ max(τ_j ω_j, 0) dt
+- ``electrical_energy_j`` = Σ_j ∫ max(P_j, 0) dt with P = I² R + Ke I ω, I = τ / Kt (:mod:`hexgait.servos.base`);
   power the servos would regenerate is taken as lost, as in the MX-106's driver
+
+A simulation's integrals take each physics step by the trapezoidal rule, between its start and its end under the
+targets it ran with (a servo's torque jumps when the next tick's targets apply: :func:`step_integral`); a
+recording without the ticks' end values (hardware, sampled at the control rate) sums its samples times dt.
 - ``cost_of_transport`` = energy / (m g d), ``electrical_cost_of_transport`` likewise; null when d ≤ 1 mm
 - ``distance_m`` d: displacement of the body along the commanded direction (the body's x axis if V = 0) at the
   start of the window; ``lateral_deviation_m``: its size across it; ``heading_change_deg``: yaw about the
@@ -31,6 +35,7 @@ With τ_j, ω_j the torque and speed of motor j sampled every physics step dt ov
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -95,10 +100,14 @@ def compute_metrics(recording: Recording, robot: RobotDescription, gait: GaitPar
     body_ground = _measured(recording.body_ground_contacts, "body_ground_contacts")
     dt = recording.dt
     window = len(recording.t) * dt
-    power = recording.power
-    electrical = electrical_power(recording.tau, recording.omega, robot.servo)
-    energy = float(np.abs(power).sum() * dt)
-    electrical_energy = float(np.clip(electrical, 0.0, None).sum() * dt)
+
+    def integral(of: Callable[[np.ndarray, np.ndarray], np.ndarray]) -> np.ndarray:
+        return step_integral(recording, of)
+
+    energy = float(integral(lambda tau, omega: np.abs(tau * omega)).sum())
+    electrical_energy = float(
+        integral(lambda tau, omega: np.clip(electrical_power(tau, omega, robot.servo), 0.0, None)).sum()
+    )
     weight = robot.mass * GRAVITY
     normal = recording.ground_normal
 
@@ -127,9 +136,9 @@ def compute_metrics(recording: Recording, robot: RobotDescription, gait: GaitPar
         com, foot_pos, foot_force, recording.steps_per_tick, LOAD_SHARE * weight
     )
     return Metrics(
-        sum_rms_power_w=float(np.sqrt(np.mean(power**2, axis=0)).sum()),
+        sum_rms_power_w=float(np.sqrt(integral(lambda tau, omega: (tau * omega) ** 2) / window).sum()),
         energy_j=energy,
-        positive_work_j=float(np.clip(power, 0.0, None).sum() * dt),
+        positive_work_j=float(integral(lambda tau, omega: np.clip(tau * omega, 0.0, None)).sum()),
         electrical_energy_j=electrical_energy,
         cost_of_transport=per_metre(energy),
         electrical_cost_of_transport=per_metre(electrical_energy),
@@ -154,6 +163,26 @@ def compute_metrics(recording: Recording, robot: RobotDescription, gait: GaitPar
         collisions=int(np.count_nonzero(np.diff((self_contacts > 0).astype(int), prepend=0) == 1)),
         measured_time_s=window,
     )
+
+
+def step_integral(recording: Recording, of: Callable[[np.ndarray, np.ndarray], np.ndarray]) -> np.ndarray:
+    """∫ of(τ, ω) dt over the window for each motor, (24,): the trapezoidal rule on every physics step, from the
+    step's sampled start to its end (the next row's sample, or, at a tick's end, the torque and speed before the next
+    targets apply). Without those ends (a hardware log) it is the sum of the samples times dt."""
+    start = of(recording.tau, recording.omega)
+    if recording.tau_tick_end is None or recording.omega_tick_end is None:
+        return start.sum(axis=0) * recording.dt
+    return trapezoid(start, of(recording.tau_tick_end, recording.omega_tick_end), recording.dt)
+
+
+def trapezoid(samples: np.ndarray, tick_ends: np.ndarray, dt: float) -> np.ndarray:
+    """The trapezoidal rule over whole control ticks: ``samples`` (ticks × steps, ...) at the steps' starts,
+    ``tick_ends`` (ticks, ...) the values at each tick's end under its own targets; the integral over the first
+    axis."""
+    steps = len(samples) // len(tick_ends)
+    end = np.roll(samples, -1, axis=0)
+    end[steps - 1 :: steps] = tick_ends
+    return 0.5 * (samples + end).sum(axis=0) * dt
 
 
 def _commanded_displacement(gait: GaitParameters, duration: float) -> np.ndarray:

@@ -34,6 +34,8 @@ UNITS = {
     "foot_contact_force": "N (normal, two tangential)",
     "goal_ticks": "servo ticks",
     "t_read": "s",
+    "tau_tick_end": "N·m",
+    "omega_tick_end": "rad/s",
 }
 
 
@@ -62,6 +64,10 @@ class Recording:
         goal_ticks: the goal positions sent to the servos, (n, 24), ticks (hardware).
         t_read: the middle of each tick's state read, between its request and its last reply, s since the gait
             started, (n,); NaN without a read (hardware; ``t`` is when the tick's goals left).
+        tau_tick_end, omega_tick_end: joint torque (N·m) and speed (rad/s) at the end of each control tick, still
+            under that tick's targets, (ticks, 24) (simulation). A row is sampled at the start of its physics step,
+            so the row after a tick already holds the next targets' torque; the metrics integrate each step with
+            the trapezoidal rule, and need these at the ticks' ends.
     """
 
     source: str
@@ -87,6 +93,8 @@ class Recording:
     qpos: np.ndarray | None = None
     goal_ticks: np.ndarray | None = None
     t_read: np.ndarray | None = None
+    tau_tick_end: np.ndarray | None = None
+    omega_tick_end: np.ndarray | None = None
 
     def frame_rows(self, fps: float) -> np.ndarray:
         """The samples to show at ``fps`` frames per second: the one nearest each time k / fps of the recording, so

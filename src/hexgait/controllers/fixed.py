@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from hexgait.controllers.base import Command, Observation, OpenLoopController, Plan
 from hexgait.description import RobotDescription
 from hexgait.errors import HexgaitError
@@ -37,13 +35,5 @@ class FixedGait(OpenLoopController):
         return Command(sample.q, sample.contact, sample.feet_body)
 
     def plan(self, ticks: int) -> Plan:
-        self.reset()
-        samples = [self.generator.step() for _ in range(ticks)]
-        self.reset()
-        if not samples:
-            return Plan(np.empty((0, 6, 4)), np.empty((0, 6), bool), np.empty((0, 6, 3)))
-        return Plan(
-            np.stack([s.q for s in samples]),
-            np.stack([s.contact for s in samples]),
-            np.stack([s.feet_body for s in samples]),
-        )
+        contact, feet, q = self.generator.ticks(ticks)
+        return Plan(q, contact, feet)

@@ -121,11 +121,11 @@ from hexgait.controllers.base import Command, Observation, OpenLoopController
 from hexgait.controllers.registry import make_controller
 from hexgait.description import JOINTS, load_robot
 from hexgait.errors import HexgaitError, UnknownNameError
-from hexgait.metrics import FALL_TILT
+from hexgait.metrics import FALL_TILT, trapezoid
 from hexgait.physics.model import Scene
 from hexgait.physics.rendering import FrameRenderer, LiveViewer
 from hexgait.physics.sensing import recording
-from hexgait.physics.simulation import PhysicsSession
+from hexgait.physics.simulation import Advanced, PhysicsSession
 from hexgait.recording import Recording
 from hexgait.scenario import walk_settings
 from hexgait.settings import WalkSettings
@@ -239,7 +239,7 @@ class HexapodEnv(gymnasium.Env[np.ndarray, np.ndarray], EzPickle):
         self._command: Command | None = None
         self._direction = np.zeros(3)
         self._position = np.zeros(3)
-        self._series: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
+        self._series: list[tuple[Advanced, np.ndarray, np.ndarray]] = []
 
     # ---- the episode ----
 
@@ -282,14 +282,15 @@ class HexapodEnv(gymnasium.Env[np.ndarray, np.ndarray], EzPickle):
             raise HexgaitError("step() before reset(): call reset() first")
         session, scene = self.session, self.session.scene
         targets = np.clip(self._targets(np.asarray(action, dtype=float)), self.joint_low, self.joint_high)
-        sensors, qpos = session.advance(targets[None], self.settings.settle_ticks + self._tick)
+        advanced = session.advance_measured(targets[None], self.settings.settle_ticks + self._tick)
+        sensors = advanced.sensordata
         if self.record:
-            self._series.append((sensors, qpos, targets, self._command.contact))
+            self._series.append((advanced, targets, self._command.contact))
 
         position = scene.sensor(sensors[-1], "torso_pos").copy()
         progress = float((position - self._position) @ self._direction)
         self._position = position
-        energy = _energy(scene, sensors)
+        energy = _energy(scene, advanced)
         fell = _fell(scene, sensors)
         terms = {
             "reward_progress": self.weights["progress"] * progress,
@@ -309,16 +310,17 @@ class HexapodEnv(gymnasium.Env[np.ndarray, np.ndarray], EzPickle):
             raise HexgaitError("the episode was not recorded: make the environment with record=True")
         if self.session is None or not self._series:
             raise HexgaitError("no step taken yet: the recording starts with the first step after reset()")
-        sensors, qpos, targets, planned = zip(*self._series, strict=True)
+        advanced, targets, planned = zip(*self._series, strict=True)
         steps = self.steps_per_tick
         return recording(
             self.session.scene,
             self.rate,
             0,
-            np.concatenate(sensors),
-            np.concatenate(qpos),
+            np.concatenate([a.sensordata for a in advanced]),
+            np.concatenate([a.qpos for a in advanced]),
             np.repeat(np.stack(targets), steps, axis=0),
             np.repeat(np.stack(planned), steps, axis=0),
+            (np.concatenate([a.tau_tick_end for a in advanced]), np.concatenate([a.omega_tick_end for a in advanced])),
         )
 
     @property
@@ -459,11 +461,14 @@ def _rotate(quat: np.ndarray, vector: np.ndarray) -> np.ndarray:
     return rotation @ vector
 
 
-def _energy(scene: Scene, sensors: np.ndarray) -> float:
-    """Σ over the physics steps and motors of |τ ω| dt, J: the metrics' ``energy_j`` of these steps."""
+def _energy(scene: Scene, advanced: Advanced) -> float:
+    """∫ Σ |τ ω| dt over the motors and the tick's physics steps, J: the metrics' ``energy_j`` of this tick, by the
+    same trapezoidal rule (:func:`hexgait.metrics.trapezoid`)."""
+    sensors = advanced.sensordata
     tau = np.concatenate([scene.sensor(sensors, f"tau_{joint}") for joint in JOINTS], axis=-1)
     omega = np.concatenate([scene.sensor(sensors, f"omega_{joint}") for joint in JOINTS], axis=-1)
-    return float(np.abs(tau * omega).sum() * scene.timestep)
+    end = np.abs(advanced.tau_tick_end * advanced.omega_tick_end)
+    return float(trapezoid(np.abs(tau * omega), end, scene.timestep).sum())
 
 
 def _fell(scene: Scene, sensors: np.ndarray) -> bool:

@@ -234,22 +234,36 @@ class GaitGenerator:
             raise GaitError(f"cycles {cycles}: must be a whole number >= 1")
         ticks = cycles * self.parameters.ticks_per_cycle
         budget.check(f"{cycles:,} gait cycles ({ticks:,} ticks)", memory=ticks * _BYTES_PER_TICK, seconds=ticks * 1e-4)
-        self.reset()
-        samples = [self.step() for _ in range(cycles * self.parameters.ticks_per_cycle)]
-        q = np.stack([s.q for s in samples])
+        contact, feet, q = self.ticks(ticks)
         com = center_of_mass(q, self.geometry, self.masses)
-        contact = np.stack([s.contact for s in samples])
-        feet = np.stack([s.feet_body for s in samples])
         margin = np.array([stability_margin(c, f[m]) for c, f, m in zip(com, feet, contact, strict=True)])
         return GaitTrajectory(
             parameters=self.parameters,
             home=self.home.copy(),
-            t=np.array([s.t for s in samples]),
+            t=np.arange(ticks) / self.parameters.rate,
             contact=contact,
             feet_body=feet,
             q=q,
             stability_margin=margin,
         )
+
+    def ticks(self, ticks: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The first ``ticks`` ticks from the standing stance, as :meth:`step` gives them one by one: contacts
+        (ticks, 6), foot targets (ticks, 6, 3) m and joint targets (ticks, 6, 4) rad, the inverse kinematics solved
+        for all of them at once. Leaves the generator reset."""
+        self.reset()
+        contact, feet = np.empty((ticks, 6), dtype=bool), np.empty((ticks, 6, 3))
+        for n in range(ticks):
+            contact[n], feet[n] = ~self.in_transfer, self._feet
+            self._advance()
+        self.reset()
+        try:
+            q = inverse_kinematics(body_to_leg(feet, self.geometry), self.geometry, solution=self.parameters.solution)
+        except (UnreachableError, JointLimitError):
+            for n in range(ticks):  # the first tick that fails names itself, and its time
+                self.joint_targets(feet[n], n / self.parameters.rate)
+            raise
+        return contact, feet, q
 
     def joint_targets(self, feet_body: np.ndarray, t: float) -> np.ndarray:
         """The IK of foot targets in the body frame, shape (6, 3) → (6, 4) rad; unreachable targets raise, naming

@@ -23,7 +23,7 @@ from hexgait.controllers.base import OpenLoopController
 from hexgait.controllers.registry import make_controller
 from hexgait.description import RobotDescription
 from hexgait.physics.model import Scene, build_scene
-from hexgait.physics.sensing import recording
+from hexgait.physics.sensing import recording, state_tick_ends
 from hexgait.physics.simulation import _STATE, Simulation, check_sensing, place_standing, simulate
 from hexgait.run_statistics import RunStatistics
 from hexgait.settings import BYTES_PER_STEP, WalkSettings
@@ -109,7 +109,9 @@ def simulate_batch(
                 continue
             targets, contacts = plans[j]
             settings = walks[index]
-            window = slice((key.settle_ticks + settings.warmup_ticks) * key.steps_per_tick, None)
+            first_measured = key.settle_ticks + settings.warmup_ticks
+            window = slice(first_measured * key.steps_per_tick, None)
+            ends = state_tick_ends(scene, datas[0], out_states[j][window], targets[first_measured:])
             measured = recording(
                 scene,
                 settings.gait.rate,
@@ -118,6 +120,7 @@ def simulate_batch(
                 out_states[j, :, 1 : 1 + model.nq][window],
                 np.repeat(targets, key.steps_per_tick, axis=0)[window],
                 np.repeat(contacts, key.steps_per_tick, axis=0)[window],
+                ends,
             )
             results[index] = Simulation(measured, RunStatistics(steps * key.timestep, steps, wall), scene, settings)
     return [r if r is not None else RuntimeError("a walk of the batch was not simulated") for r in results]

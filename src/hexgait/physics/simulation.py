@@ -34,7 +34,7 @@ from hexgait.controllers.registry import make_controller
 from hexgait.description import RobotDescription
 from hexgait.errors import HexgaitError
 from hexgait.physics.model import Scene, build_scene
-from hexgait.physics.sensing import recording
+from hexgait.physics.sensing import recording, state_tick_ends
 from hexgait.physics.sensor_model import SensorModel
 from hexgait.recording import Recording
 from hexgait.run_statistics import RunStatistics
@@ -81,6 +81,7 @@ class PhysicsSession:
         self.sensors = SensorModel(robot, self.scene, settings)
         self._state = np.empty(mujoco.mj_stateSize(self.scene.model, _STATE))
         self._runner = rollout.Rollout(nthread=0)
+        self._scratch = mujoco.MjData(self.scene.model)
 
     def __enter__(self) -> PhysicsSession:
         return self
@@ -101,6 +102,17 @@ class PhysicsSession:
         """Hold each row of ``targets`` (ticks, 24) rad for a control tick; ``first_tick`` (counted from the start of
         settling) dates errors. Returns the sensordata (steps, nsensordata) and qpos (steps, nq) of every physics
         step; a state that diverges raises :class:`DivergenceError`."""
+        sensors, states = self._rollout(targets, first_tick)
+        return sensors, states[:, 1 : 1 + self.scene.model.nq]
+
+    def advance_measured(self, targets: np.ndarray, first_tick: int) -> Advanced:
+        """:meth:`advance`, and the joint torques and speeds at each tick's end (:func:`~.sensing.tick_ends`)."""
+        sensors, states = self._rollout(targets, first_tick)
+        tau, omega = state_tick_ends(self.scene, self._scratch, states, targets)
+        return Advanced(sensors, states[:, 1 : 1 + self.scene.model.nq], tau, omega)
+
+    def _rollout(self, targets: np.ndarray, first_tick: int) -> tuple[np.ndarray, np.ndarray]:
+        """The sensordata and full physics states of every step holding ``targets``; the state ends there."""
         model, data = self.scene.model, self.data
         control = np.repeat(targets, self.steps_per_tick, axis=0)[None]
         mujoco.mj_getState(model, data, self._state, _STATE)
@@ -111,12 +123,23 @@ class PhysicsSession:
         _check_divergence(model, data, states[0], first_tick, self.steps_per_tick, self.settings.gait.rate)
         self.sensordata = sensors[0, -1].copy()
         self.sensors.record(sensors[0])
-        return sensors[0], states[0, :, 1 : 1 + model.nq]
+        return sensors[0], states[0]
 
     def observe(self, tick: int) -> Observation:
         """What the robot senses now, dated ``tick`` (counted from the start of the gait), as the settings' sensor
         model tells it (:mod:`hexgait.physics.sensor_model`)."""
         return self.sensors.observe(tick)
+
+
+@dataclass(frozen=True, eq=False)
+class Advanced:
+    """What :meth:`PhysicsSession.advance_measured` gives: every step's sensordata (steps, nsensordata) and qpos
+    (steps, nq), and the joint torques and speeds at each tick's end, still under its targets (ticks, 24)."""
+
+    sensordata: np.ndarray
+    qpos: np.ndarray
+    tau_tick_end: np.ndarray
+    omega_tick_end: np.ndarray
 
 
 Chunk = Callable[["PhysicsSession", int, np.ndarray, np.ndarray, np.ndarray], None]
@@ -159,25 +182,28 @@ def simulate(
     plan = controller.plan(gait_ticks) if isinstance(controller, OpenLoopController) else None
     controller.reset()
 
-    sensordata, qpos, targets, planned = [], [], [], []
+    sensordata, qpos, targets, planned, tau_end, omega_end = [], [], [], [], [], []
     total_ticks = settle_ticks + gait_ticks
     started = time.perf_counter()
     with PhysicsSession(robot, settings) as session:
         session.place(stance)
         for first, commands in _chunks(controller, plan, stance, settle_ticks, gait_ticks, session, chunk_ticks):
             q = np.stack([c.q.reshape(24) for c in commands])
-            sensors, positions = session.advance(q, first)
+            chunk = session.advance_measured(q, first)
             if on_chunk is not None:
-                on_chunk(session, first, q, sensors, positions)
-            sensordata.append(sensors)
-            qpos.append(positions)
+                on_chunk(session, first, q, chunk.sensordata, chunk.qpos)
+            sensordata.append(chunk.sensordata)
+            qpos.append(chunk.qpos)
+            tau_end.append(chunk.tau_tick_end)
+            omega_end.append(chunk.omega_tick_end)
             targets.append(q)
             planned.append(np.stack([c.contact for c in commands]))
             if progress is not None:
                 progress(min(1.0, (first + len(commands)) / total_ticks))
     wall = time.perf_counter() - started
 
-    window = slice((settle_ticks + settings.warmup_ticks) * steps, None)
+    first_measured = settle_ticks + settings.warmup_ticks
+    window = slice(first_measured * steps, None)
     measured = recording(
         session.scene,
         gait.rate,
@@ -186,6 +212,7 @@ def simulate(
         np.concatenate(qpos)[window],
         np.repeat(np.concatenate(targets), steps, axis=0)[window],
         np.repeat(np.concatenate(planned), steps, axis=0)[window],
+        (np.concatenate(tau_end)[first_measured:], np.concatenate(omega_end)[first_measured:]),
     )
     statistics = RunStatistics(total_ticks * steps * session.scene.timestep, total_ticks * steps, wall)
     return Simulation(measured, statistics, session.scene, settings, controller.events())

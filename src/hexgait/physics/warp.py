@@ -14,10 +14,11 @@ second of walking on a plane, flat or sloped, not bit for bit (docs/warp.md has 
 would not be faithful:
 
 - heightfield terrains are refused (:func:`check_walk`): MuJoCo Warp finds fewer than half of the contacts C MuJoCo
-  finds between the feet and a heightfield, so the robot stands lower and walks differently;
-- MuJoCo Warp 4.0's RK4 integrator moves a ``dcmotor`` actuator's activation (the integral term of the
-  ``coppeliasim`` servo law, the one law that runs on RK4) by a whole step in each intermediate stage instead of the
-  stage's fraction of it; while a batch runs the stages are corrected to C MuJoCo's (:func:`_rk4_stage_activation`).
+  finds between the feet and a heightfield, so the robot stands lower and walks differently.
+
+MuJoCo Warp 4.2 is needed: 4.0's RK4 moved a ``dcmotor`` actuator's activation (the integral term of the
+``coppeliasim`` law, the one law on RK4) by a whole step in each intermediate stage instead of the stage's fraction,
+and a walk ended 1e-4 rad from C MuJoCo after 1 s instead of 1e-6 (hexgait corrected it while 4.0 was current).
 
 A world that diverges (a non-finite state, a speed above 1000) or overflows MuJoCo Warp's contact or constraint
 memory fails with its own :class:`~hexgait.physics.simulation.DivergenceError`; the other worlds go on.
@@ -25,10 +26,8 @@ memory fails with its own :class:`~hexgait.physics.simulation.DivergenceError`; 
 
 from __future__ import annotations
 
-import contextlib
-import functools
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -36,14 +35,13 @@ import mujoco
 import mujoco_warp as mjw
 import numpy as np
 import warp as wp
-from mujoco_warp._src import forward as mjw_forward
 
 from hexgait import budget
 from hexgait.description import RobotDescription
 from hexgait.errors import HexgaitError
 from hexgait.physics.batch import BatchKey, batch_key, prepare_walk
 from hexgait.physics.model import Scene, build_scene
-from hexgait.physics.sensing import recording
+from hexgait.physics.sensing import recording, tick_ends
 from hexgait.physics.simulation import DivergenceError, Simulation
 from hexgait.run_statistics import RunStatistics
 from hexgait.settings import BYTES_PER_STEP, WalkSettings
@@ -57,7 +55,6 @@ _CONTACT_OVERFLOWS = (
     | mjw.OverflowType.CONTACT_MATCH
     | mjw.OverflowType.HFIELD
 )
-_DCMOTOR = wp.constant(int(mjw.DynType.DCMOTOR))
 
 
 @dataclass(frozen=True)
@@ -153,13 +150,16 @@ def simulate_worlds(
                 results[world.index] = outcome
                 continue
             window = slice(world.first_measured * key.steps_per_tick, None)
+            sensordata, qpos, ends = outcome
             measured = recording(
                 scene,
                 settings.gait.rate,
                 settings.warmup_ticks * key.steps_per_tick,
-                *outcome,
+                sensordata,
+                qpos,
                 np.repeat(world.targets, key.steps_per_tick, axis=0)[window],
                 np.repeat(world.contacts, key.steps_per_tick, axis=0)[window],
+                ends,
             )
             statistics = RunStatistics(steps * key.timestep, steps, wall)
             results[world.index] = Simulation(measured, statistics, scene, settings)
@@ -185,25 +185,28 @@ def _prepare(robot: RobotDescription, scene: Scene, key: BatchKey, index: int, s
 
 def _run(
     scene: Scene, key: BatchKey, worlds: Sequence[_World], device: Any
-) -> list[tuple[np.ndarray, np.ndarray] | Exception]:
+) -> list[tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]] | Exception]:
     """Step every world through its ticks. Each outcome is the sensordata (n, nsensordata) and qpos (n, nq) of the
-    physics steps of its measured window, or its :class:`DivergenceError`."""
-    kept: list[list[tuple[np.ndarray, np.ndarray]]] = [[] for _ in worlds]
+    physics steps of its measured window and the joint torques and speeds at its ticks' ends (evaluated by C
+    MuJoCo from the state Warp reached: :func:`~hexgait.physics.sensing.tick_ends`), or its
+    :class:`DivergenceError`."""
+    kept: list[list[tuple[np.ndarray, ...]]] = [[] for _ in worlds]
     errors: list[Exception | None] = [None] * len(worlds)
     targets = np.stack([w.targets for w in worlds], axis=1)  # (ticks, nworld, 24)
-    with wp.ScopedDevice(device), _rk4_stage_activation():
+    with wp.ScopedDevice(device):
         batch = _Batch(scene.model, np.stack([w.qpos for w in worlds]), key.steps_per_tick)
         for tick, ctrl in enumerate(targets):
-            sensordata, qpos, qvel = batch.tick(ctrl)
+            sensordata, qpos, qvel, act = batch.tick(ctrl)
             unsound = list(_unsound(qpos, qvel))
             for j, bad in enumerate(unsound):
                 if bad is not None and errors[j] is None:
                     errors[j] = _diverged(tick, bad, key.steps_per_tick, scene.timestep)
                 elif errors[j] is None and tick >= worlds[j].first_measured:
-                    kept[j].append((sensordata[:, j], qpos[:, j]))
+                    kept[j].append((sensordata[:, j], qpos[:, j], qpos[-1, j], qvel[-1, j], act[j], ctrl[j]))
             batch.park([j for j, bad in enumerate(unsound) if bad is not None])
         overflow = batch.overflow()
-    outcomes: list[tuple[np.ndarray, np.ndarray] | Exception] = []
+    outcomes: list[tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]] | Exception] = []
+    scratch = mujoco.MjData(scene.model)
     for j, error in enumerate(errors):
         if error is None and overflow[j] & _CONTACT_OVERFLOWS:
             error = DivergenceError(
@@ -213,8 +216,12 @@ def _run(
         if error is not None:
             outcomes.append(error)
             continue
-        sensors = np.concatenate([s for s, _ in kept[j]]).astype(np.float64)
-        outcomes.append((sensors, np.concatenate([q for _, q in kept[j]]).astype(np.float64)))
+        sensors, qpos, end_qpos, end_qvel, end_act, end_ctrl = (
+            np.concatenate(part) if part[0].ndim > 1 else np.stack(part).astype(np.float64)
+            for part in zip(*kept[j], strict=True)
+        )
+        ends = tick_ends(scene, scratch, end_qpos, end_qvel, end_act, end_ctrl)
+        outcomes.append((sensors.astype(np.float64), qpos.astype(np.float64), ends))
     return outcomes
 
 
@@ -243,10 +250,11 @@ class _Batch:
             wp.copy(self.qpos[k], self.data.qpos)
             wp.copy(self.qvel[k], self.data.qvel)
 
-    def tick(self, ctrl: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def tick(self, ctrl: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Hold ``ctrl`` (nworld, nu) for a control tick; the sensordata, qpos and qvel of its physics steps, each
-        (steps, nworld, ·). The first tick runs as plain launches (Warp compiles its kernels then) and is captured,
-        which runs nothing; the later ticks replay the capture."""
+        (steps, nworld, ·), and the actuators' activations at its end (nworld, na). The first tick runs as plain
+        launches (Warp compiles its kernels then) and is captured, which runs nothing; the later ticks replay the
+        capture."""
         self.data.ctrl.assign(ctrl.astype(np.float32))
         if self.graph is None:
             self._steps()
@@ -256,7 +264,12 @@ class _Batch:
         else:
             wp.capture_launch(self.graph)
         # Copies: on the CPU device numpy() is a view of the buffers the next tick overwrites.
-        return self.sensordata.numpy().copy(), self.qpos.numpy().copy(), self.qvel.numpy().copy()
+        return (
+            self.sensordata.numpy().copy(),
+            self.qpos.numpy().copy(),
+            self.qvel.numpy().copy(),
+            self.data.act.numpy().copy(),
+        )
 
     def park(self, worlds: Sequence[int]) -> None:
         """Put diverged worlds back at their start, at rest, so that they cannot flood the contact memory the
@@ -295,62 +308,3 @@ def _diverged(tick: int, bad: tuple[int, str], steps_per_tick: int, timestep: fl
         f"simulation diverged near t = {t:.3f} s (counted from the start of settling): {reason}; "
         "try a smaller --timestep"
     )
-
-
-@functools.cache
-def _stage_activation_kernel() -> Any:
-    """The kernel that sets every ``dcmotor`` activation of an RK4 stage as C MuJoCo's ``mj_RungeKutta`` does:
-    act = act(t0) + scale · h · act_dot, with scale the stage's fraction of the step h."""
-
-    @wp.kernel
-    def stage_activation(
-        dyntype: wp.array[int],
-        actadr: wp.array[int],
-        actnum: wp.array[int],
-        timestep: wp.array[float],
-        act_t0: wp.array2d[float],
-        act_dot: wp.array2d[float],
-        scale: float,
-        act: wp.array2d[float],
-    ) -> None:
-        world, actuator = wp.tid()  # type: ignore[misc]  # a 2-d launch: Warp's stub types tid() as one int
-        if dyntype[actuator] != _DCMOTOR:
-            return
-        h = timestep[world % timestep.shape[0]]
-        for j in range(actadr[actuator], actadr[actuator] + actnum[actuator]):
-            act[world, j] = act_t0[world, j] + scale * h * act_dot[world, j]  # type: ignore[index]  # Warp's stubs
-
-    return stage_activation
-
-
-@contextlib.contextmanager
-def _rk4_stage_activation() -> Iterator[None]:
-    """While the block runs, MuJoCo Warp's RK4 stages move ``dcmotor`` activations by the stage's fraction of the
-    step. MuJoCo Warp 4.0 (``_rk_perturb_state`` → ``_next_activation``) ignores the fraction for ``dcmotor`` and
-    moves them by a whole step: a walk on the ``coppeliasim`` law then ends 1e-4 rad from C MuJoCo after 1 s of
-    walking instead of 1e-6. With MuJoCo Warp fixed, the correction rewrites the values it computed."""
-    original: Callable[..., None] = mjw_forward._rk_perturb_state
-
-    def perturb(m: Any, d: Any, scale: float, qpos_t0: Any, qvel_t0: Any, qvel_pos: Any, act_t0: Any = None) -> None:
-        original(m, d, scale, qpos_t0, qvel_t0, qvel_pos, act_t0)
-        if m.na and act_t0 is not None:
-            wp.launch(
-                _stage_activation_kernel(),
-                dim=(d.nworld, m.nu),
-                inputs=[
-                    m.actuator_dyntype,
-                    m.actuator_actadr,
-                    m.actuator_actnum,
-                    m.opt.timestep,
-                    act_t0,
-                    d.act_dot,
-                    scale,
-                ],
-                outputs=[d.act],
-            )
-
-    mjw_forward._rk_perturb_state = perturb
-    try:
-        yield
-    finally:
-        mjw_forward._rk_perturb_state = original

@@ -32,7 +32,7 @@ class CoppeliaSim(ServoLaw):
     name = "coppeliasim"
     description = "CoppeliaSim's joint controller with the paper's PID gains"
     integrator = "rk4"  # the stiff velocity loop (5 ms time constant) needs a high-order step, not a fine one
-    default_timestep = 0.001
+    default_timestep = 0.002
     max_timestep = 0.0025
     gains_schema: ClassVar[type[Gains]] = CoppeliaSimGains
 
