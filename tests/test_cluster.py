@@ -55,7 +55,9 @@ def _raylet_with(argument: str) -> int:
 
 @pytest.fixture
 def cluster(tmp_path):
-    env = {**os.environ, "RAY_USAGE_STATS_ENABLED": "0"}
+    # Ray 2.61 turns token authentication on by default; this test's cluster listens on 127.0.0.1 only, and every
+    # process of it (both nodes and the sweep) runs with authentication off.
+    env = {**os.environ, "RAY_USAGE_STATS_ENABLED": "0", "RAY_AUTH_MODE": "disabled"}
     port, node_port = _free_port(), _free_port()
     address = f"127.0.0.1:{port}"
     _ray(

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from hexgait.fingerprint import source_fingerprint
+from hexgait.metrics import trapezoid
 from hexgait.scenario import walk_settings
 from hexgait.studies import ResultsStore
 from hexgait.studies.grid import grid_points
@@ -151,7 +152,10 @@ def test_warmup_cycles_move_the_measured_window_by_whole_cycles(robot):
         np.testing.assert_array_equal(getattr(warm.recording, name), getattr(two.recording, name)[half:])
     assert warm.metrics.measured_time_s == pytest.approx(1.2)
     assert warm.statistics.sim_time_s == two.statistics.sim_time_s  # the warm-up is walked, only not measured
-    power = np.sqrt(np.mean(two.recording.power[half:] ** 2, axis=0)).sum()
+    ticks = len(two.recording.tau_tick_end) // 2
+    np.testing.assert_array_equal(warm.recording.tau_tick_end, two.recording.tau_tick_end[ticks:])
+    ends = two.recording.tau_tick_end[ticks:] * two.recording.omega_tick_end[ticks:]
+    power = np.sqrt(trapezoid(two.recording.power[half:] ** 2, ends**2, two.recording.dt) / 1.2).sum()
     assert warm.metrics.sum_rms_power_w == pytest.approx(power, rel=1e-12)
 
 

@@ -100,8 +100,9 @@ def test_a_model_of_boxes_exports_and_stands_in_plain_mujoco(tmp_path):
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key("stand").id)
     start = data.qpos[2]
-    mujoco.mj_step(model, data, nstep=500)  # a second of standing on the blocks
-    assert abs(data.qpos[2] - start) < 0.02 and not any(w.number for w in data.warning)
+    mujoco.mj_step(model, data, nstep=round(2.0 / model.opt.timestep))  # two seconds of standing on the blocks
+    # Set down above the highest block under each foot, it sinks onto the lower ones: by less than their 30 mm range.
+    assert abs(data.qpos[2] - start) < 0.03 and not any(w.number for w in data.warning)
 
 
 def test_walk_renders_a_video_with_frames(tmp_path):
