@@ -873,11 +873,6 @@ def main() -> None:
     parser.add_argument("--cache", type=Path, default=None, help="JSON lines file: reuse and extend finished walks")
     parser.add_argument("--json", type=Path, default=None, help="write the summary here")
     parser.add_argument("--markdown", action="store_true", help="print tables as markdown")
-    parser.add_argument(
-        "--without-baseline",
-        action="store_true",
-        help=f"do not walk {TODAY}'s ladder (it is still timed, for the speed ratios): a scan of more terrains",
-    )
     args = parser.parse_args()
 
     def names(text: str) -> list[str]:
@@ -888,7 +883,7 @@ def main() -> None:
         return found
 
     candidates, screened, rough = names(args.candidates), names(args.screen), names(args.rough_candidates)
-    if TODAY not in candidates and not args.without_baseline:
+    if TODAY not in candidates:
         candidates.insert(0, TODAY)  # the baseline of every ratio
     terrains = [t.strip() for t in args.terrains.split(",") if t.strip()]
     servos = [s.strip() for s in args.servo.split(",")]

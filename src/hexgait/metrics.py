@@ -100,13 +100,9 @@ def compute_metrics(recording: Recording, robot: RobotDescription, gait: GaitPar
     body_ground = _measured(recording.body_ground_contacts, "body_ground_contacts")
     dt = recording.dt
     window = len(recording.t) * dt
-
-    def integral(of: Callable[[np.ndarray, np.ndarray], np.ndarray]) -> np.ndarray:
-        return step_integral(recording, of)
-
-    energy = float(integral(lambda tau, omega: np.abs(tau * omega)).sum())
+    energy = float(step_integral(recording, lambda tau, omega: np.abs(tau * omega)).sum())
     electrical_energy = float(
-        integral(lambda tau, omega: np.clip(electrical_power(tau, omega, robot.servo), 0.0, None)).sum()
+        step_integral(recording, lambda tau, omega: np.clip(electrical_power(tau, omega, robot.servo), 0.0, None)).sum()
     )
     weight = robot.mass * GRAVITY
     normal = recording.ground_normal
@@ -136,9 +132,9 @@ def compute_metrics(recording: Recording, robot: RobotDescription, gait: GaitPar
         com, foot_pos, foot_force, recording.steps_per_tick, LOAD_SHARE * weight
     )
     return Metrics(
-        sum_rms_power_w=float(np.sqrt(integral(lambda tau, omega: (tau * omega) ** 2) / window).sum()),
+        sum_rms_power_w=float(np.sqrt(step_integral(recording, lambda tau, omega: (tau * omega) ** 2) / window).sum()),
         energy_j=energy,
-        positive_work_j=float(integral(lambda tau, omega: np.clip(tau * omega, 0.0, None)).sum()),
+        positive_work_j=float(step_integral(recording, lambda tau, omega: np.clip(tau * omega, 0.0, None)).sum()),
         electrical_energy_j=electrical_energy,
         cost_of_transport=per_metre(energy),
         electrical_cost_of_transport=per_metre(electrical_energy),

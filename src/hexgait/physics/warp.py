@@ -202,7 +202,7 @@ def _run(
                 if bad is not None and errors[j] is None:
                     errors[j] = _diverged(tick, bad, key.steps_per_tick, scene.timestep)
                 elif errors[j] is None and tick >= worlds[j].first_measured:
-                    kept[j].append((sensordata[:, j], qpos[:, j], qpos[-1, j], qvel[-1, j], act[j], ctrl[j]))
+                    kept[j].append((sensordata[:, j], qpos[:, j], qpos[-1, j], qvel[-1, j], act[j]))
             batch.park([j for j, bad in enumerate(unsound) if bad is not None])
         overflow = batch.overflow()
     outcomes: list[tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]] | Exception] = []
@@ -216,12 +216,16 @@ def _run(
         if error is not None:
             outcomes.append(error)
             continue
-        sensors, qpos, end_qpos, end_qvel, end_act, end_ctrl = (
-            np.concatenate(part) if part[0].ndim > 1 else np.stack(part).astype(np.float64)
-            for part in zip(*kept[j], strict=True)
+        sensors, qpos, end_qpos, end_qvel, end_act = zip(*kept[j], strict=True)
+        ends = tick_ends(
+            scene,
+            scratch,
+            np.stack(end_qpos).astype(np.float64),
+            np.stack(end_qvel).astype(np.float64),
+            np.stack(end_act).astype(np.float64),
+            worlds[j].targets[worlds[j].first_measured :],
         )
-        ends = tick_ends(scene, scratch, end_qpos, end_qvel, end_act, end_ctrl)
-        outcomes.append((sensors.astype(np.float64), qpos.astype(np.float64), ends))
+        outcomes.append((np.concatenate(sensors).astype(np.float64), np.concatenate(qpos).astype(np.float64), ends))
     return outcomes
 
 
