@@ -1,5 +1,6 @@
-"""Sweep throughput on every core against one: the same points run with 1 worker and with N (batched rollouts on N
-threads for points that share a model, a process pool for the rest), into fresh stores, timed in one run.
+"""Sweep throughput on every core against one: the same points run with 1 worker and with N (the local backend:
+open-loop walks on N threads, closed-loop ones on N processes), into fresh stores, timed in one run: each
+repeat times one worker, then N, and takes their ratio (this machine's speed varies from minute to minute).
 
     python benchmarks/sweep_scaling.py [--workers 2] [--points 8] [--servo coppeliasim] [--repeats 2]
 """
@@ -8,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import statistics
 import tempfile
 import time
 from pathlib import Path
@@ -33,11 +35,13 @@ def main() -> None:
     args = parser.parse_args()
     heights = [round(0.05 + 0.005 * k, 6) for k in range(args.points)]  # the body-height study's kind of grid
     points = make_points(grid_points({"body_height": heights}, {"servo": args.servo}))
-    one = min(timed(points, 1) for _ in range(args.repeats))
-    many = min(timed(points, args.workers) for _ in range(args.repeats))
+    pairs = [(timed(points, 1), timed(points, args.workers)) for _ in range(args.repeats)]
+    ratios = sorted(one / many for one, many in pairs)
+    one, many = min(p[0] for p in pairs), min(p[1] for p in pairs)
     print(
-        f"{args.points} walks ({args.servo}): 1 worker {one:.2f} s, {args.workers} workers {many:.2f} s: "
-        f"{one / many:.2f}× (best of {args.repeats})"
+        f"{args.points} walks ({args.servo}): 1 worker {one:.2f} s, {args.workers} workers {many:.2f} s (best of "
+        f"{args.repeats}): {one / many:.2f}×; paired ratios median {statistics.median(ratios):.2f}× "
+        f"(range {ratios[0]:.2f}–{ratios[-1]:.2f})"
     )
 
 

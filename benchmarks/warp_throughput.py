@@ -1,16 +1,17 @@
-"""Throughput of MuJoCo Warp's batched worlds against C MuJoCo's multi-threaded rollout, in worlds × physics steps
-per second, for batches of walks that share a model, in one run.
+"""Throughput of MuJoCo Warp's batched worlds against C MuJoCo on CPU threads, in worlds × physics steps per second,
+for batches of walks that share a model, in one run.
 
     python benchmarks/warp_throughput.py [--device cuda:0|cpu] [--worlds 1 8 64 512 4096] [--servo coppeliasim]
         [--duration 0.5] [--settle-time 0.2] [--threads N] [--c-max-worlds 512]
 
 Each batch is simulated end to end as a sweep runs it: the start states, the stepping, the recordings read back
-(``hexgait.physics.warp.simulate_worlds`` on the device; ``hexgait.physics.batch.simulate_batch``, which calls
-``mujoco.rollout``, on ``--threads`` CPU threads). The walks differ in step height, one world each. Warp's kernels are
-compiled (or loaded from its kernel cache) by a warm-up batch before anything is timed; each timed batch still
-builds its model and captures its graph, as in a sweep. C MuJoCo runs at most ``--c-max-worlds`` walks (its
-throughput no longer grows once every thread has a few); the table says when it ran fewer. The device defaults to
-the first GPU when there is one, else the CPU (where Warp is slow: that is for the tests, not for sweeps).
+(``hexgait.physics.warp.simulate_worlds`` on the device; ``hexgait.physics.simulation.simulate`` of each walk on a
+pool of ``--threads`` CPU threads, as the local backend runs a sweep's open-loop walks). The walks differ in step
+height, one world each. Warp's kernels are compiled (or loaded from its kernel cache) by a warm-up batch before
+anything is timed; each timed batch still builds its model and captures its graph, as in a sweep. C MuJoCo runs at
+most ``--c-max-worlds`` walks (its throughput no longer grows once every thread has a few); the table says when it
+ran fewer. The device defaults to the first GPU when there is one, else the CPU (where Warp is slow: that is for the
+tests, not for sweeps).
 """
 
 from __future__ import annotations
@@ -19,9 +20,11 @@ import argparse
 import os
 import time
 from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 
 import hexgait
-from hexgait.physics.batch import simulate_batch
+from hexgait.description import RobotDescription
+from hexgait.physics.simulation import simulate
 from hexgait.physics.warp import default_device, describe_device, simulate_worlds
 from hexgait.scenario import walk_settings
 from hexgait.settings import WalkSettings
@@ -37,6 +40,19 @@ def walks(count: int, servo: str, duration: float, settle_time: float) -> list[W
         walk_settings({"servo": servo, "duration": duration, "settle_time": settle_time, "step_height": round(h, 6)})
         for h in heights
     ]
+
+
+def simulate_on_threads(robot: RobotDescription, walks: Sequence[WalkSettings], threads: int) -> list[object]:
+    """Each walk simulated by C MuJoCo, ``threads`` at a time: its result, or its error."""
+
+    def one(settings: WalkSettings) -> object:
+        try:
+            return simulate(robot, settings)
+        except Exception as exc:
+            return exc
+
+    with ThreadPoolExecutor(max_workers=threads) as pool:
+        return list(pool.map(one, walks))
 
 
 def timed(run: Callable[..., Sequence[object]], *args: object) -> float:
@@ -77,7 +93,7 @@ def main() -> None:
     for size in sizes:
         warp_wall = timed(simulate_worlds, robot, batch[:size], device)
         c_size = min(size, args.c_max_worlds)
-        c_wall = timed(simulate_batch, robot, batch[:c_size], args.threads)
+        c_wall = timed(simulate_on_threads, robot, batch[:c_size], args.threads)
         warp_rate, c_rate = size * steps / warp_wall, c_size * steps / c_wall
         note = "" if c_size == size else f"  (C ran {c_size} walks)"
         print(

@@ -1025,9 +1025,10 @@ def test_output_without_extension_is_refused_or_named(argv: str, tmp_path: Path)
 
 
 def test_sigkill_of_a_sweep_leaves_no_worker_running(tmp_path: Path) -> None:
-    # each point its own model: not batched on threads in the sweep's process, but run by the pool's processes, each
-    # long enough to be running when the main process is killed
+    # closed-loop walks: not on threads in the sweep's process, but run by the pool's processes, each long enough to
+    # be running when the main process is killed
     argv = ["sweep", "--param", "friction=0.5:1.0:10", "--servo", "mx106", "--duration", "60", "--workers", "2"]
+    argv += ["--controller", "reactive"]
     argv += ["--db", "s.sqlite"]
     seen: dict[int, str] = {}  # pid → start time, so that a reused pid is not taken for a survivor
 

@@ -220,7 +220,9 @@ def test_sigkill_of_a_sweep_leaves_no_pool_worker_running(tmp_path):
         "--duration",
         "30",
         "--param",
-        "friction=0.5:1.0:10",  # each point its own model: not batched on threads, run by the pool's processes
+        "friction=0.5:1.0:10",
+        "--controller",
+        "reactive",  # closed loop: run by the pool's processes, not on the sweep's threads
     ]
     sweep = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     deadline = time.monotonic() + 60
@@ -239,10 +241,40 @@ def test_sigkill_of_a_sweep_leaves_no_pool_worker_running(tmp_path):
     assert not alive
 
 
-def test_points_that_share_a_model_give_the_same_rows_batched_on_two_threads(tmp_path):
+def test_an_interrupt_stops_the_walks_running_on_the_sweeps_threads(tmp_path):
+    # Open-loop walks run on the sweep's threads: one of 6 s, then three of 300–302 s (about 20 s of wall time each).
+    db = tmp_path / "r.sqlite"
+    args = [sys.executable, "-m", "hexgait", "sweep", "--db", str(db), "--workers", "2"]
+    args += ["--param", "duration=6,300,301,302"]
+    sweep = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while _stored(db) < 1 and sweep.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert _stored(db) == 1, sweep.stderr.read() if sweep.poll() is not None else "the short walk did not finish"
+    sweep.send_signal(signal.SIGINT)  # the threads are now walking the long points
+    try:
+        _, stderr = sweep.communicate(timeout=10)
+    except subprocess.TimeoutExpired:
+        sweep.kill()
+        raise AssertionError("the sweep went on walking after the interrupt") from None
+    assert sweep.returncode == 130 and stderr.strip().endswith("interrupted"), stderr
+    assert _stored(db) == 1
+
+
+def _stored(db):
+    if not db.exists():
+        return 0
+    try:
+        with sqlite3.connect(db) as connection:
+            return connection.execute("SELECT count(*) FROM results").fetchone()[0]
+    except sqlite3.OperationalError:  # the table is not made yet
+        return 0
+
+
+def test_open_loop_points_give_the_same_rows_on_two_threads(tmp_path):
     points = make_points(grid_points({"body_height": [0.05, 0.0625, 0.075], "step_height": [0.025, 0.05]}, FAST))
     rows = {}
-    for workers in (1, 2):  # one worker: each point alone; two: one batch of six on two threads
+    for workers in (1, 2):  # one worker: each point in turn; two: the six on two threads
         with ResultsStore(tmp_path / f"{workers}.sqlite") as store:
             run_sweep(points, store, Execution(workers=workers, progress=False))
             rows[workers] = _deterministic(store.rows())

@@ -190,14 +190,14 @@ def _commanded_displacement(gait: GaitParameters, duration: float) -> np.ndarray
 
 
 def _rotation(quat: np.ndarray) -> np.ndarray:
-    w, x, y, z = quat / np.linalg.norm(quat)
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
+    """The rotation matrices (..., 3, 3) of quaternions (..., 4), w first, normalised."""
+    w, x, y, z = np.moveaxis(quat / np.linalg.norm(quat, axis=-1, keepdims=True), -1, 0)
+    rows = (
+        (1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)),
+        (2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)),
+        (2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)),
     )
+    return np.stack([np.stack(row, axis=-1) for row in rows], axis=-2)
 
 
 def _heading_change(start: np.ndarray, end: np.ndarray, normal: np.ndarray) -> float:
@@ -215,7 +215,7 @@ def _attitude(body_quat: np.ndarray, normal: np.ndarray) -> tuple[np.ndarray, np
     """Roll and pitch (rad) of each orientation (n, 4) in the frame of the terrain's mean surface (its z axis
     ``normal``, its x axis up the slope)."""
     ground = np.stack([np.array([normal[2], 0.0, -normal[0]]), np.array([0.0, 1.0, 0.0]), normal], axis=1)
-    relative = np.einsum("ji,njk->nik", ground, np.array([_rotation(q) for q in body_quat]))
+    relative = np.einsum("ji,njk->nik", ground, _rotation(body_quat))
     roll = np.arctan2(relative[:, 2, 1], relative[:, 2, 2])
     pitch = np.arcsin(np.clip(-relative[:, 2, 0], -1.0, 1.0))
     return roll, pitch
@@ -241,7 +241,7 @@ def _min_stability_margin(
 def _fell(body_ground_contacts: np.ndarray, body_quat: np.ndarray, normal: np.ndarray) -> bool:
     if np.any(body_ground_contacts > 0):
         return True
-    up = np.array([_rotation(q)[:, 2] for q in body_quat[:: max(1, len(body_quat) // 400)]])
+    up = _rotation(body_quat[:: max(1, len(body_quat) // 400)])[:, :, 2]
     return bool(np.any(up @ normal < math.cos(FALL_TILT)))
 
 

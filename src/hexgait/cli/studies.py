@@ -111,7 +111,7 @@ def _add_execution_options(parser: argparse.ArgumentParser) -> None:
         "--backend",
         default="local",
         choices=BACKENDS,
-        help="local process pool, Ray cluster or MuJoCo Warp (default local)",
+        help="this machine's cores, a Ray cluster or MuJoCo Warp (default local)",
     )
     group.add_argument("--workers", metavar="N", help=f"parallel workers (default: every core, {os.cpu_count()})")
     group.add_argument("--address", metavar="HOST:PORT", help="an existing Ray cluster (default: start a local one)")

@@ -112,8 +112,7 @@ def simulate_worlds(
 
     Args:
         robot: the robot every walk walks.
-        walks: the walks, sharing a model and a length (the contract of
-            :func:`~hexgait.physics.batch.simulate_batch`).
+        walks: the walks, sharing a model and a length (one :class:`~hexgait.physics.batch.BatchKey`).
         device: a Warp device, ``cuda:0`` or ``cpu``; None: :func:`default_device`.
 
     Returns:
@@ -178,7 +177,7 @@ def _device(name: str | None) -> Any:
 
 
 def _prepare(robot: RobotDescription, scene: Scene, key: BatchKey, index: int, settings: WalkSettings) -> _World:
-    """The walk's start state and controls, as :func:`~hexgait.physics.batch.simulate_batch` makes them."""
+    """The walk's start state and controls, as :func:`~hexgait.physics.simulation.simulate` would run it."""
     walk = prepare_walk(robot, scene, key, settings)
     return _World(index, walk.data.qpos.copy(), walk.targets, walk.contacts, key.settle_ticks + settings.warmup_ticks)
 

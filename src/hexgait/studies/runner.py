@@ -1,4 +1,4 @@
-"""Running a sweep: every point one walk, on a local process pool, a Ray cluster or MuJoCo Warp's batched worlds (a
+"""Running a sweep: every point one walk, on this machine's cores, a Ray cluster or MuJoCo Warp's batched worlds (a
 GPU), into a results store.
 
 A point that raises fails its own row (``status = failed``, the message in ``error``), never the sweep. Points
@@ -22,8 +22,8 @@ import sys
 import threading
 import time
 import traceback
-from collections.abc import Iterator, Sequence
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, ThreadPoolExecutor, as_completed, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, fields
 from functools import lru_cache
@@ -43,7 +43,6 @@ from hexgait.studies.store import ResultsStore
 BACKENDS = ("local", "ray", "warp")
 _WORKER_RETRIES = 2  # times a point is resubmitted after the process running it died
 _CONNECT_TIMEOUT = 10.0  # s to reach a Ray cluster's address
-_BATCH_PER_WORKER = 4  # points per thread in one batch: large enough to keep the cores busy, small for progress
 _WARP_WORLDS = 256  # points in one MuJoCo Warp batch: their recordings are held in memory together
 _PR_SET_PDEATHSIG = 1  # Linux prctl option: the signal a process gets when its parent dies
 
@@ -79,8 +78,13 @@ def _shown(params: dict[str, Any]) -> str:
     return ", ".join(f"{name} = {value}" for name, value in params.items()) or "the defaults"
 
 
-def run_point(point: Point) -> dict[str, Any]:
-    """Simulate one point and return its results row; an error fails the row with its message."""
+class _Stopped(BaseException):
+    """The sweep stopped (an interrupt) while a thread was walking a point: that point has no row."""
+
+
+def run_point(point: Point, stop: threading.Event | None = None) -> dict[str, Any]:
+    """Simulate one point and return its results row; an error fails the row with its message. Once ``stop`` is
+    set the walk ends at its next rollout and gives no row."""
     started = time.perf_counter()
     row: dict[str, Any] = {"key": point.key, "hexgait_version": __version__, "source_fingerprint": source_fingerprint()}
     try:
@@ -89,7 +93,7 @@ def run_point(point: Point) -> dict[str, Any]:
         robot = _robot(point.robot)
         row["robot"] = robot.name
         row.update(effective_parameters(point.params))
-        result = simulate_walk(robot, walk_settings(point.params))
+        result = simulate_walk(robot, walk_settings(point.params), progress=_stopper(stop))
         row.update(result.metrics.as_dict())
         row.update(result.statistics.as_dict())
         row.update(result.reflexes())
@@ -98,6 +102,17 @@ def run_point(point: Point) -> dict[str, Any]:
         row.update(_failure(exc))
     row["point_wall_time_s"] = time.perf_counter() - started
     return row
+
+
+def _stopper(stop: threading.Event | None) -> Callable[[float], None] | None:
+    if stop is None:
+        return None
+
+    def check(_: float) -> None:
+        if stop.is_set():
+            raise _Stopped
+
+    return check
 
 
 @lru_cache(maxsize=8)
@@ -196,23 +211,54 @@ def _accepted_fingerprints(backend: str) -> set[str]:
 
 
 def _run_local(points: Sequence[Point], workers: int, address: str | None) -> Iterator[dict[str, Any]]:
-    """Walks that share a model and a length run as batches on ``workers`` threads in this process; the others on
-    a pool of ``workers`` processes (or here, with one worker or one point)."""
-    batches, alone = _batches(points, workers)
-    for batch in batches:
-        yield from run_batch(batch, workers)
-    if workers == 1 or len(alone) == 1:
-        yield from (run_point(p) for p in alone)
+    """Open-loop walks run on ``workers`` threads of this process, the others (a controller that steps every tick)
+    on a pool of ``workers`` processes; with one worker, or one point of a kind, each runs here in turn."""
+    if workers == 1:
+        yield from (run_point(p) for p in points)
         return
-    yield from _run_pool(alone, workers)
+    threaded, pooled = _open_loop(points)
+    yield from _run_threads(threaded, workers)
+    if len(pooled) == 1:
+        yield run_point(pooled[0])
+    elif pooled:
+        yield from _run_pool(pooled, workers)
 
 
-def _batches(points: Sequence[Point], workers: int, size: int | None = None) -> tuple[list[list[Point]], list[Point]]:
-    """Points in batches of one :class:`~hexgait.physics.batch.BatchKey` (each at most ``size`` points; None:
-    :data:`_BATCH_PER_WORKER` a worker, and no batches for one worker), and the points that run alone: with a fixed
-    gait of their own, or a settings error (which their row reports)."""
-    if len(points) < 2 or (size is None and workers < 2):
-        return [], list(points)
+def _open_loop(points: Sequence[Point]) -> tuple[list[Point], list[Point]]:
+    """The points whose walk is planned before it runs (the fixed gait, or a settings error that their row
+    reports), and the others."""
+    threaded: list[Point] = []
+    pooled: list[Point] = []
+    for point in points:
+        try:
+            closed_loop = walk_settings(point.params).controller != "fixed"
+        except Exception:  # its own row says what is wrong
+            closed_loop = False
+        (pooled if closed_loop else threaded).append(point)
+    return threaded, pooled
+
+
+def _run_threads(points: Sequence[Point], workers: int) -> Iterator[dict[str, Any]]:
+    """Points on ``workers`` threads, each row as it is done. An open-loop walk spends nearly all its time in MuJoCo's
+    rollout of a gait cycle, which releases Python's lock, so one walk's planning and metrics run while the others'
+    physics does; a process pool would also pay for starting its workers. Stopping the sweep (an interrupt)
+    cancels the points not started and ends the running walks at their next rollout."""
+    if len(points) < 2:
+        yield from (run_point(p) for p in points)
+        return
+    pool, stop = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="hexgait-walk"), threading.Event()
+    try:
+        for future in as_completed([pool.submit(run_point, p, stop) for p in points]):
+            yield future.result()
+    finally:
+        stop.set()
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _warp_batches(points: Sequence[Point]) -> tuple[list[list[Point]], list[Point]]:
+    """Points in batches of one :class:`~hexgait.physics.batch.BatchKey` (each at most :data:`_WARP_WORLDS`
+    points), and the points that run alone: with a fixed gait of their own, a closed-loop controller, or a
+    settings error (which their row reports)."""
     from hexgait.physics.batch import batch_key
 
     groups: dict[Any, list[Point]] = {}
@@ -228,33 +274,25 @@ def _batches(points: Sequence[Point], workers: int, size: int | None = None) -> 
             alone.append(point)
             continue
         groups.setdefault(key, []).append(point)
-    size = size or _BATCH_PER_WORKER * workers
     batches: list[list[Point]] = []
     for group in groups.values():
         if len(group) < 2:
             alone.extend(group)
             continue
-        batches.extend(group[i : i + size] for i in range(0, len(group), size))
+        batches.extend(group[i : i + _WARP_WORLDS] for i in range(0, len(group), _WARP_WORLDS))
     return batches, alone
 
 
-def run_batch(points: Sequence[Point], threads: int, on_warp: bool = False) -> Iterator[dict[str, Any]]:
-    """Simulate points that share a model together — on ``threads`` threads of C MuJoCo
-    (:func:`~hexgait.physics.batch.simulate_batch`), or ``on_warp`` as the worlds of one MuJoCo Warp model on its
-    default device (:func:`~hexgait.physics.warp.simulate_worlds`) — and return their rows, each as
-    :func:`run_point` would give it."""
+def run_worlds(points: Sequence[Point]) -> Iterator[dict[str, Any]]:
+    """Simulate points that share a model as the worlds of one MuJoCo Warp model on its default device
+    (:func:`~hexgait.physics.warp.simulate_worlds`) and return their rows, each as :func:`run_point` would give it."""
     from hexgait.metrics import compute_metrics
-    from hexgait.physics.batch import simulate_batch
+    from hexgait.physics.warp import computed_by, simulate_worlds
 
     started = time.perf_counter()
     robot = _robot(points[0].robot)
     settings = [walk_settings(p.params) for p in points]
-    if on_warp:
-        from hexgait.physics.warp import computed_by, simulate_worlds
-
-        simulations, fingerprint = simulate_worlds(robot, settings), computed_by()
-    else:
-        simulations, fingerprint = simulate_batch(robot, settings, threads), source_fingerprint()
+    simulations, fingerprint = simulate_worlds(robot, settings), computed_by()
     share = (time.perf_counter() - started) / len(points)
     for point, walk, simulation in zip(points, settings, simulations, strict=True):
         row: dict[str, Any] = {
@@ -381,12 +419,12 @@ def _run_warp(points: Sequence[Point], workers: int, address: str | None) -> Ite
         if exc.name not in ("warp", "mujoco_warp"):
             raise
         raise HexgaitError("the warp backend needs MuJoCo Warp: pip install 'hexgait[gpu]'") from None
-    batches, alone = _batches(points, workers, _WARP_WORLDS)
+    batches, alone = _warp_batches(points)
     for batch in batches:
         check_walk(walk_settings(batch[0].params))
     with _stdout_to_stderr():  # Warp prints what it compiles to standard output; that is for --json alone
         for batch in batches:
-            yield from run_batch(batch, workers, on_warp=True)
+            yield from run_worlds(batch)
     yield from _run_local(alone, workers, None)
 
 
