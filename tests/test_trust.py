@@ -18,7 +18,7 @@ from hexgait.studies.paper.body_height import BodyHeight, near_optimal
 from hexgait.studies.paper.foot_radius import FootRadius
 from hexgait.studies.paper.rough import Plan, Rough, passed
 from hexgait.studies.paper.slope import Slope
-from hexgait.studies.report import reproduce
+from hexgait.studies.report import FIRST_RELEASE_CLAIMS, FIRST_RELEASE_WALK, reproduce
 from hexgait.studies.runner import Execution, make_points, run_sweep
 from hexgait.studies.study import run_study
 from hexgait.walk import simulate_walk
@@ -67,6 +67,12 @@ def test_reproduce_on_its_own_store_rewrites_the_same_report_but_its_timing_line
     assert all(a.startswith("Timing:") for a, _ in differing)
     assert next(line for line in rerun if line.startswith("Timing:")).startswith("Timing: all ")  # all reused
     assert {p.name: p.read_bytes() for p in tmp_path.glob("*.csv")} == tables
+    moved = report[report.index("## What moved since the first release") + 1 :]
+    moved = moved[: next(i for i, line in enumerate(moved) if line.startswith("## "))]
+    for claim, before in FIRST_RELEASE_CLAIMS.items():  # every claim the first release made, beside ours now
+        assert sum(line.startswith(f"| {claim} | {before} | ") for line in moved) == 1, claim
+    walk = next(line for line in moved if line.startswith("| the paper's walk: "))
+    assert all(f"`{metric}`" in walk for metric in FIRST_RELEASE_WALK)
 
 
 def test_a_search_is_identified_by_everything_that_defines_its_objective(tmp_path):

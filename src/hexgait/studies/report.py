@@ -23,6 +23,57 @@ from hexgait.studies.study import Study, StudyRun, run_study, scenario_runner
 ERROR_METRICS = ("sum_rms_power_w", "energy_j", "electrical_energy_j", "distance_m")
 """The metrics whose numerical error the report measures, on the paper's walk."""
 
+FIRST_RELEASE = "c0eaa5f"
+"""The first release's reproduction (2026-12-13), the figures of which the report says how they moved."""
+FIRST_RELEASE_WALK = {
+    "sum_rms_power_w": "1.901",
+    "energy_j": "5.454",
+    "electrical_energy_j": "91.46",
+    "distance_m": "0.05981",
+}
+"""The paper's walk in the first release (its ``hexgait walk --json``)."""
+FIRST_RELEASE_CLAIMS = {
+    "optimal body height": "step 25 mm: 62.5 mm; step 50 mm: 25 mm; step 75 mm: 25 mm; step 100 mm: 25 mm",
+    "minimal foot radius, set by leg–body interference": (
+        "step 25 mm: 287.5 mm; step 50 mm: 287.5 mm; step 75 mm: 287.5 mm; step 100 mm: 300 mm"
+    ),
+    "power rises with the slope": (
+        "0°: 2.39 W, 5°: 2.50 W, 10°: 2.50 W, 15°: 2.46 W, 20°: 2.57 W, 25°: 2.62 W, 30°: 2.54 W, 32.5°: 2.47 W"
+    ),
+    "largest slope climbed": "32.5° without any slip (first slip at 32.8125°)",
+    "fixed gait on rough terrain": (
+        "5 seeds a height, got through (no fall): 25 mm 100 %, progress 127 %; 50 mm 60 %, 69 %; 75 mm 20 %, 27 %; "
+        "100 mm 20 %, −32 %"
+    ),
+}
+"""Our side of each claim in the first release's report, as it printed it."""
+_PHYSICS_MOVED = (
+    "The physics: the first release's `noslip` pass (implicitfast, 0.25 ms) removed energy that the converged "
+    "contact keeps, and its metrics did not converge with the step; now elliptic friction cones with impratio 100, "
+    "RK4 at 2 ms, and each step integrated by the trapezoidal rule (docs/physics.md)."
+)
+_MOVED_WHY = {
+    "optimal body height": (
+        "The physics, as for the paper's walk; the verdict now also gives the heights within the numerical error of "
+        "the minimum."
+    ),
+    "minimal foot radius, set by leg–body interference": (
+        "The physics, as for the paper's walk; the smallest radius without a self-collision is set by the legs' and "
+        "the body's geometry, which the contact model does not change."
+    ),
+    "power rises with the slope": _PHYSICS_MOVED,
+    "largest slope climbed": (
+        "The physics: the `noslip` pass held loaded feet harder (0.06 mm of creep in 6 s on 20°, now 0.37 mm), so "
+        "a stance foot now slides past the slip limit on a gentler slope. Where the feet start to slip a walk is "
+        "ill-conditioned: at some steps it moves by 15 % (docs/physics.md)."
+    ),
+    "fixed gait on rough terrain": (
+        "The protocol: single rough walks are chaotic (seed-to-seed spread about 25 %), so each height is now an "
+        "ensemble of 20 seeds with its 95 % interval, and a walk passes only with its progress within the band "
+        "(the first release counted every walk that did not fall)."
+    ),
+}
+
 
 @dataclass(frozen=True)
 class Reproduction:
@@ -116,6 +167,8 @@ def render_report(
         "",
         *_error_table(result.errors),
         "",
+        *_moved_table(result),
+        "",
         "## The paper's claims",
         "",
         "Each verdict states the test it rests on; a difference counts only when it exceeds the measured numerical "
@@ -141,6 +194,30 @@ def render_report(
             lines += [f"- {', '.join(f'{a} = {r.get(a)}' for a in axes)}: {r['error']}" for r in failed[:8]]
         lines += ["", *run.study.report_table(run.rows)]
     return "\n".join(lines) + "\n"
+
+
+def _moved_table(result: Reproduction) -> list[str]:
+    """The first release's figures beside this report's, and why each moved (or that it did not)."""
+    lines = [
+        "## What moved since the first release",
+        "",
+        f"The first release's reproduction ({FIRST_RELEASE}, 2026-12-13) against this one: the paper's walk, then "
+        "our side of each of the paper's claims.",
+        "",
+        "| figure | first release | this report | why |",
+        "| --- | --- | --- | --- |",
+    ]
+    metrics = [m for m in FIRST_RELEASE_WALK if m in result.errors]
+    names = ", ".join(f"`{m}`" for m in metrics)
+    before = " / ".join(FIRST_RELEASE_WALK[m] for m in metrics)
+    now = " / ".join(f"{result.errors[m].value:.4g}" for m in metrics)
+    lines.append(f"| the paper's walk: {names} | {before} | {now} | {_PHYSICS_MOVED} |")
+    for run in result.runs:
+        for c in run.study.claims(run.findings, result.errors["sum_rms_power_w"].relative_error):
+            if c.claim in FIRST_RELEASE_CLAIMS:
+                before = FIRST_RELEASE_CLAIMS[c.claim]
+                lines.append(f"| {c.claim} | {before} | {c.ours} | {_MOVED_WHY[c.claim]} |")
+    return lines
 
 
 def _error_table(errors: dict[str, NumericalError]) -> list[str]:
