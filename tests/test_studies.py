@@ -271,12 +271,15 @@ def _stored(db):
         return 0
 
 
-def test_open_loop_points_give_the_same_rows_on_two_threads(tmp_path):
-    points = make_points(grid_points({"body_height": [0.05, 0.0625, 0.075], "step_height": [0.025, 0.05]}, FAST))
+def test_a_sweep_gives_the_same_rows_on_one_worker_and_on_two(tmp_path):
+    # Two workers: the fixed-gait points on two threads, the reactive ones on two processes; 0.5 m fails on both.
+    grid = {"body_height": [0.05, 0.0625, 0.5], "step_height": [0.025, 0.05], "controller": ["fixed", "reactive"]}
+    points = make_points(grid_points(grid, FAST))
     rows = {}
-    for workers in (1, 2):  # one worker: each point in turn; two: the six on two threads
+    for workers in (1, 2):  # one worker: each point in turn, here
         with ResultsStore(tmp_path / f"{workers}.sqlite") as store:
             run_sweep(points, store, Execution(workers=workers, progress=False))
-            rows[workers] = _deterministic(store.rows())
-    assert len(rows[1]) == 6 and all(row["status"] == "ok" for row in rows[1])
+            rows[workers] = sorted(_deterministic(store.rows()), key=lambda row: row["key"])
+    assert len(rows[1]) == 12
+    assert [row["status"] == "ok" for row in rows[1]] == [row["body_height"] < 0.5 for row in rows[1]]
     assert rows[1] == rows[2]
