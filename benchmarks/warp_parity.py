@@ -32,14 +32,22 @@ NEGLIGIBLE = 1e-6  # an absolute difference below this is none
 
 
 def relative_differences(warp: dict[str, object], c: dict[str, object]) -> dict[str, float]:
-    """|Δ| / |C value| of each numeric metric, differences below :data:`NEGLIGIBLE` as 0."""
+    """|Δ| / |C value| of each numeric metric: differences below :data:`NEGLIGIBLE` as 0, a value that is finite on
+    one side only (or any difference from a C value of 0) as infinite."""
     out = {}
     for name, value in c.items():
         other = warp[name]
         if isinstance(value, bool) or not isinstance(value, float) or not isinstance(other, float):
             continue
         difference = abs(other - value)
-        out[name] = 0.0 if difference < NEGLIGIBLE or not math.isfinite(difference) else difference / abs(value)
+        if math.isnan(value) and math.isnan(other):
+            out[name] = 0.0
+        elif not math.isfinite(difference):
+            out[name] = math.inf
+        elif difference < NEGLIGIBLE:
+            out[name] = 0.0
+        else:
+            out[name] = difference / abs(value) if value != 0.0 else math.inf
     return out
 
 

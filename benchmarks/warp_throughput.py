@@ -42,7 +42,7 @@ def walks(count: int, servo: str, duration: float, settle_time: float) -> list[W
     ]
 
 
-def simulate_on_threads(robot: RobotDescription, walks: Sequence[WalkSettings], threads: int) -> list[object]:
+def simulate_on_threads(robot: RobotDescription, batch: Sequence[WalkSettings], threads: int) -> list[object]:
     """Each walk simulated by C MuJoCo, ``threads`` at a time: its result, or its error."""
 
     def one(settings: WalkSettings) -> object:
@@ -52,7 +52,7 @@ def simulate_on_threads(robot: RobotDescription, walks: Sequence[WalkSettings], 
             return exc
 
     with ThreadPoolExecutor(max_workers=threads) as pool:
-        return list(pool.map(one, walks))
+        return list(pool.map(one, batch))
 
 
 def timed(run: Callable[..., Sequence[object]], *args: object) -> float:

@@ -76,7 +76,7 @@ def test_a_failing_point_fails_its_row_not_the_sweep(tmp_path):
     assert rows[0.5]["sum_rms_power_w"] is None
 
 
-def test_results_are_identical_on_the_local_pool_and_on_local_ray(tmp_path):
+def test_results_are_identical_on_the_local_backend_and_on_local_ray(tmp_path):
     pytest.importorskip("ray")
     points = make_points(grid_points({"gait": ["wave", "tripod"], "step_height": [0.025, 0.05]}, FAST))
     rows = {}
@@ -242,10 +242,10 @@ def test_sigkill_of_a_sweep_leaves_no_pool_worker_running(tmp_path):
 
 
 def test_an_interrupt_stops_the_walks_running_on_the_sweeps_threads(tmp_path):
-    # Open-loop walks run on the sweep's threads: one of 6 s, then three of 300–302 s (about 20 s of wall time each).
+    # Open-loop walks run on the sweep's threads: one of 6 s, then three of 600–602 s (about 40 s of wall time each).
     db = tmp_path / "r.sqlite"
     args = [sys.executable, "-m", "hexgait", "sweep", "--db", str(db), "--workers", "2"]
-    args += ["--param", "duration=6,300,301,302"]
+    args += ["--param", "duration=6,600,601,602"]
     sweep = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
     while _stored(db) < 1 and sweep.poll() is None and time.monotonic() < deadline:

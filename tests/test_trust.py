@@ -18,7 +18,7 @@ from hexgait.studies.paper.body_height import BodyHeight, near_optimal
 from hexgait.studies.paper.foot_radius import FootRadius
 from hexgait.studies.paper.rough import Plan, Rough, passed
 from hexgait.studies.paper.slope import Slope
-from hexgait.studies.report import FIRST_RELEASE_CLAIMS, FIRST_RELEASE_WALK, reproduce
+from hexgait.studies.report import FIRST_RELEASE_CLAIMS, FIRST_RELEASE_WALK, render_report, reproduce
 from hexgait.studies.runner import Execution, make_points, run_sweep
 from hexgait.studies.study import run_study
 from hexgait.walk import simulate_walk
@@ -67,7 +67,9 @@ def test_reproduce_on_its_own_store_rewrites_the_same_report_but_its_timing_line
     assert all(a.startswith("Timing:") for a, _ in differing)
     assert next(line for line in rerun if line.startswith("Timing:")).startswith("Timing: all ")  # all reused
     assert {p.name: p.read_bytes() for p in tmp_path.glob("*.csv")} == tables
-    moved = report[report.index("## What moved since the first release") + 1 :]
+    assert "## What moved since the first release" not in report  # a quick run is not the first release's
+    full = render_report(first, quick=False, overrides={}).splitlines()  # as a full run with the defaults shows it
+    moved = full[full.index("## What moved since the first release") + 1 :]
     moved = moved[: next(i for i, line in enumerate(moved) if line.startswith("## "))]
     for claim, before in FIRST_RELEASE_CLAIMS.items():  # every claim the first release made, beside ours now
         assert sum(line.startswith(f"| {claim} | {before} | ") for line in moved) == 1, claim

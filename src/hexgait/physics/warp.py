@@ -1,5 +1,5 @@
 """Many walks in one scene as the worlds of one MuJoCo Warp model, stepped together on a GPU (or on Warp's CPU
-device): the GPU twin of :mod:`hexgait.physics.batch`.
+device); :mod:`hexgait.physics.batch` says which walks can share one.
 
 Each walk of a batch (walks sharing a :class:`~hexgait.physics.batch.BatchKey`) is one world, started from its own
 standing state (:func:`~hexgait.physics.simulation.place_standing`) and driven by its own open-loop controls, each

@@ -18,7 +18,7 @@ from hexgait.studies.numerics import REFINEMENTS, NumericalError, numerical_erro
 from hexgait.studies.registry import STUDIES
 from hexgait.studies.runner import Execution, SweepSummary
 from hexgait.studies.store import ResultsStore
-from hexgait.studies.study import Study, StudyRun, run_study, scenario_runner
+from hexgait.studies.study import Claim, Study, StudyRun, run_study, scenario_runner
 
 ERROR_METRICS = ("sum_rms_power_w", "energy_j", "electrical_energy_j", "distance_m")
 """The metrics whose numerical error the report measures, on the paper's walk."""
@@ -46,7 +46,7 @@ FIRST_RELEASE_CLAIMS = {
         "100 mm 20 %, −32 %"
     ),
 }
-"""Our side of each claim in the first release's report, as it printed it."""
+"""Our side of each claim in the first release's report, paraphrased from its REPORT.md."""
 _PHYSICS_MOVED = (
     "The physics: the first release's `noslip` pass (implicitfast, 0.25 ms) removed energy that the converged "
     "contact keeps, and its metrics did not converge with the step; now elliptic friction cones with impratio 100, "
@@ -117,7 +117,7 @@ def reproduce(
     elapsed = time.perf_counter() - started
     report = out / "REPORT.md"
     result = Reproduction(report, runs, errors, checks, elapsed)
-    report.write_text(render_report(result, quick, overrides, controllers), encoding="utf-8")
+    report.write_text(render_report(result, quick, overrides, controllers, robot), encoding="utf-8")
     return result
 
 
@@ -139,10 +139,18 @@ def timing_line(sweeps: list[SweepSummary], elapsed: float) -> str:
 
 
 def render_report(
-    result: Reproduction, quick: bool, overrides: dict[str, Any], controllers: tuple[str, ...] | None = None
+    result: Reproduction,
+    quick: bool,
+    overrides: dict[str, Any],
+    controllers: tuple[str, ...] | None = None,
+    robot: str | None = None,
 ) -> str:
-    """REPORT.md: the protocol, the numerical error, the claims table, and every study's figure and table."""
+    """REPORT.md: the protocol, the numerical error, what moved since the first release (a full run with the
+    defaults only: the first release's figures are of one), the claims table, and every study's figure and
+    table."""
     power_error = result.errors["sum_rms_power_w"].relative_error
+    claims = [c for run in result.runs for c in run.study.claims(run.findings, power_error)]
+    as_first_release = not quick and not overrides and controllers is None and robot is None
     warmup = overrides.get("warmup_cycles", 0)
     window = (
         "one full cycle measured from the standing stance (no warm-up: the paper's protocol)"
@@ -167,8 +175,7 @@ def render_report(
         "",
         *_error_table(result.errors),
         "",
-        *_moved_table(result),
-        "",
+        *([*_moved_table(result, claims), ""] if as_first_release else []),
         "## The paper's claims",
         "",
         "Each verdict states the test it rests on; a difference counts only when it exceeds the measured numerical "
@@ -177,11 +184,8 @@ def render_report(
         "| claim | paper | ours | agrees | test | why |",
         "| --- | --- | --- | --- | --- | --- |",
     ]
-    for run in result.runs:
-        for c in run.study.claims(run.findings, power_error):
-            lines.append(
-                f"| {c.claim} | {c.paper} | {c.ours} | {'yes' if c.agrees else 'no'} | {c.test} | {c.reason} |"
-            )
+    for c in claims:
+        lines.append(f"| {c.claim} | {c.paper} | {c.ours} | {'yes' if c.agrees else 'no'} | {c.test} | {c.reason} |")
     for run in result.runs:
         failed = [r for r in run.rows if r["status"] == "failed"]
         lines += ["", f"## {run.study.title}", "", f"![{run.name}]({run.figure.name})", ""]
@@ -196,7 +200,7 @@ def render_report(
     return "\n".join(lines) + "\n"
 
 
-def _moved_table(result: Reproduction) -> list[str]:
+def _moved_table(result: Reproduction, claims: list[Claim]) -> list[str]:
     """The first release's figures beside this report's, and why each moved (or that it did not)."""
     lines = [
         "## What moved since the first release",
@@ -212,11 +216,9 @@ def _moved_table(result: Reproduction) -> list[str]:
     before = " / ".join(FIRST_RELEASE_WALK[m] for m in metrics)
     now = " / ".join(f"{result.errors[m].value:.4g}" for m in metrics)
     lines.append(f"| the paper's walk: {names} | {before} | {now} | {_PHYSICS_MOVED} |")
-    for run in result.runs:
-        for c in run.study.claims(run.findings, result.errors["sum_rms_power_w"].relative_error):
-            if c.claim in FIRST_RELEASE_CLAIMS:
-                before = FIRST_RELEASE_CLAIMS[c.claim]
-                lines.append(f"| {c.claim} | {before} | {c.ours} | {_MOVED_WHY[c.claim]} |")
+    for c in claims:
+        if c.claim in FIRST_RELEASE_CLAIMS:
+            lines.append(f"| {c.claim} | {FIRST_RELEASE_CLAIMS[c.claim]} | {c.ours} | {_MOVED_WHY[c.claim]} |")
     return lines
 
 

@@ -36,7 +36,7 @@ from hexgait.description import load_robot, robot_file
 from hexgait.errors import HexgaitError, UnknownNameError
 from hexgait.fingerprint import source_fingerprint
 from hexgait.scenario import effective_parameters, walk_settings
-from hexgait.settings import SECONDS_PER_STEP, check_walk_budget
+from hexgait.settings import BYTES_PER_STEP, SECONDS_PER_STEP, check_walk_budget
 from hexgait.studies.progress import Progress
 from hexgait.studies.store import ResultsStore
 
@@ -84,7 +84,7 @@ class _Stopped(BaseException):
 
 def run_point(point: Point, stop: threading.Event | None = None) -> dict[str, Any]:
     """Simulate one point and return its results row; an error fails the row with its message. Once ``stop`` is
-    set the walk ends at its next rollout and gives no row."""
+    set the walk ends at its next rollout by raising :class:`_Stopped`: it has no row."""
     started = time.perf_counter()
     row: dict[str, Any] = {"key": point.key, "hexgait_version": __version__, "source_fingerprint": source_fingerprint()}
     try:
@@ -163,7 +163,7 @@ def check_execution(execution: Execution) -> None:
         raise HexgaitError(f"workers {execution.workers}: must be >= 1")
     if execution.address is not None:
         if execution.backend != "ray":
-            raise HexgaitError("--address is for the ray backend; the local pool runs on this machine")
+            raise HexgaitError("--address is for the ray backend; the local backend runs on this machine")
         _check_reachable(execution.address)
 
 
@@ -216,7 +216,7 @@ def _run_local(points: Sequence[Point], workers: int, address: str | None) -> It
     if workers == 1:
         yield from (run_point(p) for p in points)
         return
-    threaded, pooled = _open_loop(points)
+    threaded, pooled = _split_open_loop(points)
     yield from _run_threads(threaded, workers)
     if len(pooled) == 1:
         yield run_point(pooled[0])
@@ -224,7 +224,7 @@ def _run_local(points: Sequence[Point], workers: int, address: str | None) -> It
         yield from _run_pool(pooled, workers)
 
 
-def _open_loop(points: Sequence[Point]) -> tuple[list[Point], list[Point]]:
+def _split_open_loop(points: Sequence[Point]) -> tuple[list[Point], list[Point]]:
     """The points whose walk is planned before it runs (the fixed gait, or a settings error that their row
     reports), and the others."""
     threaded: list[Point] = []
@@ -246,6 +246,7 @@ def _run_threads(points: Sequence[Point], workers: int) -> Iterator[dict[str, An
     if len(points) < 2:
         yield from (run_point(p) for p in points)
         return
+    _check_memory_at_once(points, workers)
     pool, stop = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="hexgait-walk"), threading.Event()
     try:
         for future in as_completed([pool.submit(run_point, p, stop) for p in points]):
@@ -253,6 +254,17 @@ def _run_threads(points: Sequence[Point], workers: int) -> Iterator[dict[str, An
     finally:
         stop.set()
         pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _check_memory_at_once(points: Sequence[Point], workers: int) -> None:
+    """Refuse the sweep if its ``workers`` largest walks, recorded at once in this process, would not fit in memory
+    (each walk checks only its own; a point whose settings are wrong fails its own row)."""
+    steps = []
+    for point in points:
+        with contextlib.suppress(Exception):
+            steps.append(walk_settings(point.params).physics_steps)
+    largest = sorted(steps, reverse=True)[:workers]
+    budget.check(f"{len(largest)} walks at once (--workers {workers})", memory=sum(largest) * BYTES_PER_STEP)
 
 
 def _warp_batches(points: Sequence[Point]) -> tuple[list[list[Point]], list[Point]]:
@@ -323,28 +335,32 @@ def _failure(exc: Exception) -> dict[str, Any]:
 
 
 def _run_pool(points: Sequence[Point], workers: int) -> Iterator[dict[str, Any]]:
+    """Points on a pool of ``workers`` processes, each row as it is done. A worker that dies is replaced and its
+    points resubmitted; stopping the sweep (an interrupt) cancels the points not started."""
     pending = list(points)
     tries: dict[str, int] = {}
     while pending:
-        with ProcessPoolExecutor(
+        pool = ProcessPoolExecutor(
             max_workers=workers, mp_context=get_context("spawn"), initializer=_die_with_parent, initargs=(os.getpid(),)
-        ) as pool:
-            futures = {pool.submit(run_point, p): p for p in pending}
-            pending = []
-            try:
-                while futures:
-                    finished, _ = wait(futures, return_when=FIRST_COMPLETED)
-                    for future in finished:
-                        point = futures.pop(future)
-                        yield future.result()
-            except BrokenProcessPool:
-                # A worker died (killed, out of memory): the pool is gone; resubmit what it had not finished.
-                for unfinished in [point, *futures.values()]:
-                    tries[unfinished.key] = tries.get(unfinished.key, 0) + 1
-                    if tries[unfinished.key] > _WORKER_RETRIES:
-                        yield _worker_died(unfinished)
-                    else:
-                        pending.append(unfinished)
+        )
+        futures = {pool.submit(run_point, p): p for p in pending}
+        pending = []
+        try:
+            while futures:
+                finished, _ = wait(futures, return_when=FIRST_COMPLETED)
+                for future in finished:
+                    point = futures.pop(future)
+                    yield future.result()
+        except BrokenProcessPool:
+            # A worker died (killed, out of memory): the pool is gone; resubmit what it had not finished.
+            for unfinished in [point, *futures.values()]:
+                tries[unfinished.key] = tries.get(unfinished.key, 0) + 1
+                if tries[unfinished.key] > _WORKER_RETRIES:
+                    yield _worker_died(unfinished)
+                else:
+                    pending.append(unfinished)
+        finally:
+            pool.shutdown(wait=not futures, cancel_futures=True)
 
 
 def _die_with_parent(parent: int) -> None:
