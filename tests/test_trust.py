@@ -2,12 +2,15 @@
 never reused by other code, a measured window that is exactly what it says, verdicts with stated tests."""
 
 import json
+import random
 import sqlite3
 import subprocess
 import sys
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from hexgait.fingerprint import source_fingerprint
 from hexgait.metrics import trapezoid
@@ -44,6 +47,35 @@ def test_a_study_rerun_on_its_store_gives_identical_findings_and_table(tmp_path)
     assert again.findings == first.findings
     assert (tmp_path / "b" / "slope.csv").read_bytes() == (tmp_path / "a" / "slope.csv").read_bytes()
     assert first.findings["max_climbable_slope_deg"] > 0.0  # found by bisection, then reused
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 10**6), low=st.sampled_from([0.0, 20.0, 25.0]), width=st.sampled_from([5.0, 10.0, 60.0]))
+def test_the_slope_bisection_walking_two_at_once_asks_the_same_points_in_fewer_rounds(seed, low, width):
+    """Whatever the walks' outcomes (monotone in the slope or not), the speculative bisection's rows are those of
+    the one-at-a-time bisection, in their order."""
+
+    def outcome(slope):
+        return random.Random(f"{seed}:{slope}").random() < 0.5
+
+    def runner(calls):
+        def run(scenarios):
+            calls.append(len(scenarios))
+            return [_slope_row(s["slope_deg"], outcome(s["slope_deg"])) for s in scenarios]
+
+        return run
+
+    grid = [_slope_row(low, True), _slope_row(low + width, False)]
+    one, two = [], []
+    alone = Slope().refine(grid, {}, runner(one), at_once=1)
+    paired = Slope().refine(grid, {}, runner(two), at_once=2)
+    assert [r["slope_deg"] for r in paired] == [r["slope_deg"] for r in alone]
+    assert one == [1] * len(alone) and max(two) <= 2 and len(two) <= len(one)
+    assert len(two) < len(one) or len(alone) < 2 or not any(outcome(r["slope_deg"]) for r in alone[:-1])
+
+
+def _slope_row(slope, climbs):
+    return {"slope_deg": slope, "status": "ok", "fell": False, "slipped": not climbs, "distance_m": 0.05}
 
 
 def _tiny(study, grid, **attributes):

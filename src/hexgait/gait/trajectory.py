@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -30,7 +31,7 @@ class SupportMotion:
 
     def step(self, points: np.ndarray) -> np.ndarray:
         """Eq. 15 applied once to points of shape (..., 3), m; z is unchanged."""
-        return self.power(points, 1.0)
+        return self._apply(points, *self._one_tick)
 
     def power(self, points: np.ndarray, ticks: float) -> np.ndarray:
         """Eq. 15 applied ``ticks`` times (any real number, negative runs it backwards), shape (..., 3).
@@ -41,12 +42,24 @@ class SupportMotion:
 
         exact for fractional and negative k and well-behaved as θ → 0, where the ratio of sines tends to k.
         """
-        points = np.asarray(points, dtype=float)
+        return self._apply(points, *self._coefficients(ticks))
+
+    def _coefficients(self, ticks: float) -> tuple[complex, complex]:
+        """(e^{ikθ}, v e^{i(k+1)θ/2} sin(kθ/2) / sin(θ/2)) for k = ``ticks``."""
         v = complex(*(np.asarray(self.velocity, dtype=float) / self.rate))
         theta = -self.yaw_rate / self.rate
         turns = ticks if theta == 0.0 else np.sin(ticks * theta / 2.0) / np.sin(theta / 2.0)
-        z = points[..., 0] + 1j * points[..., 1]
-        moved = np.exp(1j * ticks * theta) * z - v * np.exp(1j * (ticks + 1.0) * theta / 2.0) * turns
+        return np.exp(1j * ticks * theta), v * np.exp(1j * (ticks + 1.0) * theta / 2.0) * turns
+
+    @cached_property
+    def _one_tick(self) -> tuple[complex, complex]:
+        """:meth:`_coefficients` of one tick, which the gait applies at every tick of every foot in support."""
+        return self._coefficients(1.0)
+
+    @staticmethod
+    def _apply(points: np.ndarray, rotation: complex, shift: complex) -> np.ndarray:
+        points = np.asarray(points, dtype=float)
+        moved = rotation * (points[..., 0] + 1j * points[..., 1]) - shift
         result = points.copy()
         result[..., 0], result[..., 1] = moved.real, moved.imag
         return result

@@ -210,6 +210,16 @@ def _accepted_fingerprints(backend: str) -> set[str]:
     return {source_fingerprint(), computed_by()}
 
 
+def walks_at_once(execution: Execution, params: dict[str, Any]) -> int:
+    """How many walks of ``params`` a sweep on ``execution`` runs side by side at no cost of their own: the local
+    backend's threads for an open-loop walk; one otherwise (a process pool starts its workers for each sweep, and a
+    cluster or the GPU schedules its own)."""
+    if execution.backend != "local":
+        return 1
+    threaded, _ = _split_open_loop([Point("", params, "")])
+    return (execution.workers or os.cpu_count() or 1) if threaded else 1
+
+
 def _run_local(points: Sequence[Point], workers: int, address: str | None) -> Iterator[dict[str, Any]]:
     """Open-loop walks run on ``workers`` threads of this process, the others (a controller that steps every tick)
     on a pool of ``workers`` processes; with one worker, or one point of a kind, each runs here in turn."""

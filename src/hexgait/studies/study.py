@@ -16,7 +16,7 @@ from typing import Any, ClassVar
 from hexgait.errors import HexgaitError
 from hexgait.scenario import effective_parameters
 from hexgait.studies.grid import grid_points
-from hexgait.studies.runner import Execution, SweepSummary, make_points, run_sweep
+from hexgait.studies.runner import Execution, SweepSummary, make_points, run_sweep, walks_at_once
 from hexgait.studies.store import FIXED_COLUMNS, METRIC_COLUMNS, ResultsStore
 
 Row = dict[str, Any]
@@ -67,8 +67,10 @@ class Study(ABC):
         """The parameters that tell the study's walks apart, for listing those that could not run."""
         return list(self.grid)
 
-    def refine(self, rows: list[Row], fixed: dict[str, Any], run: Runner) -> list[Row]:
-        """Further points chosen from the grid's rows (none by default); returns their rows."""
+    def refine(self, rows: list[Row], fixed: dict[str, Any], run: Runner, at_once: int = 1) -> list[Row]:
+        """Further points chosen from the grid's rows (none by default); returns their rows. ``run`` walks
+        ``at_once`` points side by side, so a search may walk the point it will want next, if it guesses it, beside
+        the one it needs now; the rows returned are still exactly those a search one point at a time asks for."""
         return []
 
     @abstractmethod
@@ -177,7 +179,7 @@ def run_study(
     sweeps: list[SweepSummary] = []
     run = scenario_runner(store, execution or Execution(), robot, study.name, sweeps)
     rows = run(scenarios)
-    rows += study.refine(rows, fixed, run)
+    rows += study.refine(rows, fixed, run, walks_at_once(execution or Execution(), fixed))
     out.mkdir(parents=True, exist_ok=True)
     findings = study.analyse(rows)
     figure, table = out / f"{study.name}.png", out / f"{study.name}.csv"

@@ -38,18 +38,24 @@ class Slope(Study):
     quick_grid: ClassVar[dict[str, list[Any]]] = {"slope_deg": [0.0, 10.0, 20.0, 30.0, 40.0, 50.0]}
     table_order: ClassVar[list[str]] = ["slope_deg"]
 
-    def refine(self, rows: list[Row], fixed: dict[str, Any], run: Runner) -> list[Row]:
-        """Bisect between the steepest slope of the grid climbed and the gentlest steeper one not climbed."""
+    def refine(self, rows: list[Row], fixed: dict[str, Any], run: Runner, at_once: int = 1) -> list[Row]:
+        """Bisect between the steepest slope of the grid climbed and the gentlest steeper one not climbed. With two
+        walks at once, each bisection walks beside its middle the next middle if that one is climbed."""
         angles = [r["slope_deg"] for r in ok_rows(rows)]
         up = [r["slope_deg"] for r in ok_rows(rows) if climbed(r)]
         if not up:
             return []
         low = max(up)
         high = min((a for a in angles if a > low), default=None)
-        refined = []
+        refined: list[Row] = []
+        ahead: dict[float, Row] = {}
         while high is not None and high - low > RESOLUTION:
-            middle = float(f"{(low + high) / 2:.6g}")
-            (row,) = run([{**fixed, "slope_deg": middle}])
+            middle = _middle(low, high)
+            if middle not in ahead:
+                guess = _middle(middle, high)
+                slopes = [middle, guess] if at_once > 1 and high - middle > RESOLUTION else [middle]
+                ahead = dict(zip(slopes, run([{**fixed, "slope_deg": a} for a in slopes]), strict=True))
+            row = ahead.pop(middle)
             refined.append(row)
             low, high = (middle, high) if climbed(row) else (low, middle)
         return refined
@@ -166,6 +172,10 @@ class Slope(Study):
                 f"{r['max_slip_m'] * 1000:.1f} | {'yes' if r['slipped'] else 'no'} | {'yes' if r['fell'] else 'no'} |"
             )
         return lines
+
+
+def _middle(low: float, high: float) -> float:
+    return float(f"{(low + high) / 2:.6g}")
 
 
 def _fitted_rise(power: list[tuple[float, float]]) -> float | None:
