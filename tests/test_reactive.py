@@ -272,6 +272,27 @@ def test_stance_feet_give_way_to_the_forces_they_press_into_each_other_and_only_
     np.testing.assert_allclose(moved, compliance / gait.rate * internal, atol=1e-12)
 
 
+def test_a_tripod_stance_gives_way_to_its_internal_forces_and_leaves_its_normal_loads_alone(robot):
+    """Three stance feet carry the only normal loads that balance the body, but they press against each other along
+    the ground as six do."""
+    gait = GaitParameters(pattern=named_pattern("tripod"))
+    off = frozenset(PIECES) - {"load_sharing"}
+    stance = np.array([m == SUPPORT for m in ReactiveGait(robot, gait, off).mode])
+    first, second = np.flatnonzero(stance)[:2]
+    force = np.zeros((6, 3))
+    force[stance, 2] = [30.0, 10.0, 20.0]  # unequal: with four feet or more the admittance would even them out
+    squeeze = np.array([2.0, 3.0, 0.0])
+    force[first] += squeeze
+    force[second] -= squeeze
+    stiff = _feet_after_one_tick(ReactiveGait(robot, gait, off, ReactiveParameters(tangential_compliance=0.0)), force)
+    moved = _feet_after_one_tick(ReactiveGait(robot, gait, off), force) - stiff
+    internal = np.zeros((6, 3))
+    internal[first], internal[second] = squeeze, -squeeze
+    np.testing.assert_allclose(moved, ReactiveParameters().tangential_compliance / gait.rate * internal, atol=1e-12)
+    without = _feet_after_one_tick(ReactiveGait(robot, gait, frozenset(PIECES)), force)  # Eq. 15 alone
+    np.testing.assert_array_equal(stiff[stance], without[stance])
+
+
 def test_the_reflex_counts_start_again_at_reset(robot):
     controller = ReactiveGait(robot, GaitParameters(), ISOLATED)
     drive(controller, 30, lambda leg, foot: -0.0525 if leg == RR else -0.0625)

@@ -365,21 +365,20 @@ class ReactiveGait(Controller):
     def _share_load(self, senses: _Senses) -> None:
         """Admittance on the stance feet, along the ground's normal and along the ground.
 
-        Along the normal, each foot rises when it carries more than its share of the load and goes down when it
-        carries less. The shares are the least-squares distribution of the measured load that balances the centre
-        of mass over the feet (no idle foot where another could take the load), a foot whose tangential-to-normal
-        ratio exceeds the others' taking more.
+        Along the normal, on four stance feet or more, each foot rises when it carries more than its share of the
+        load and goes down when it carries less (three feet carry the only loads that balance the body). The shares
+        are the least-squares distribution of the measured load that balances the centre of mass over the feet (no
+        idle foot where another could take the load), a foot whose tangential-to-normal ratio exceeds the others'
+        taking more.
 
-        Along the ground, each loaded foot gives way to the part of its tangential force that is not its share of
-        the total (the share is in proportion to its normal load, so every foot bears the same tangential-to-normal
-        ratio). Stiff position servos on six feet press the stance's legs against each other through the ground;
-        those internal forces use up friction that the walk needs, on slopes and on the edges of rough cells, and
-        the servos' power. They sum to zero, so giving way to them moves no foot relative to the body on average."""
+        Along the ground, on three loaded feet or more (a tripod's stance too), each loaded foot gives way to the
+        part of its tangential force that is not its share of the total (the share is in proportion to its normal
+        load, so every foot bears the same tangential-to-normal ratio). Stiff position servos on several feet press
+        the stance's legs against each other through the ground; those internal forces use up friction that the
+        walk needs, on slopes and on the edges of rough cells, and the servos' power. They sum to zero, so giving
+        way to them moves no foot relative to the body on average."""
         support = np.array([m == SUPPORT for m in self.mode])  # an unloaded stance foot must take its share too
-        if np.count_nonzero(support) < 4:
-            return  # three feet carry the only loads that balance the body: nothing to share
-        feet, normal = senses.feet[support], np.clip(senses.normal[support], 0.0, None)
-        share = _balanced_shares(feet[:, :2] - senses.com[:2], float(normal.sum()))
+        feet = senses.feet[support]
         plane = fit_plane(feet)
         if plane is None:
             return
@@ -387,17 +386,20 @@ class ReactiveGait(Controller):
         force = senses.force[support]
         along = force @ up
         tangential = force - along[:, None] * up
-        if np.all(along > 0.0):
-            ratio = np.linalg.norm(tangential, axis=1) / along
-            excess = np.clip(ratio - self.parameters.load_ratio, 0.0, None)
-            share = share * (1.0 + excess)
-            share *= normal.sum() / max(float(share.sum()), 1e-9)
-        error = normal - share
-        error -= np.clip(error, -self.deadband, self.deadband)
         p = self.parameters
-        compliance = p.even_compliance + (p.load_compliance - p.even_compliance) * min(1.0, self.roughness / p.rough)
-        rise = compliance / self.gait.rate * error
-        self.feet[support] += rise[:, None] * (senses.tilt.T @ up)
+        if len(feet) >= 4:  # on three feet the only normal loads that balance the body are those they carry
+            normal = np.clip(senses.normal[support], 0.0, None)
+            share = _balanced_shares(feet[:, :2] - senses.com[:2], float(normal.sum()))
+            if np.all(along > 0.0):
+                ratio = np.linalg.norm(tangential, axis=1) / along
+                excess = np.clip(ratio - p.load_ratio, 0.0, None)
+                share = share * (1.0 + excess)
+                share *= normal.sum() / max(float(share.sum()), 1e-9)
+            error = normal - share
+            error -= np.clip(error, -self.deadband, self.deadband)
+            roughness = min(1.0, self.roughness / p.rough)
+            compliance = p.even_compliance + (p.load_compliance - p.even_compliance) * roughness
+            self.feet[support] += (compliance / self.gait.rate * error)[:, None] * (senses.tilt.T @ up)
         loaded = along > 0.0
         if np.count_nonzero(loaded) >= 3:
             ratio_vector = tangential[loaded].sum(axis=0) / along[loaded].sum()
