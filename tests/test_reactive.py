@@ -122,7 +122,23 @@ def test_a_stance_foot_set_down_over_a_hole_searches_for_the_ground_before_the_w
     assert not lifted and len(searching) > 20  # no lift-off meanwhile, although RM's is due at tick 19
     assert any(np.array_equal(phases[k], phases[k - 1]) for k in searching[1:])  # that one held
     assert modes[-1][lf] == SUPPORT and commands[-1].feet_body[lf, 2] == pytest.approx(bottom - p.press, abs=0.005)
-    assert controller.roughness > 0.0  # the foot found the ground lower than expected
+    assert controller.roughness > p.start_roughness  # 80 mm below: rougher than the start value it replaces
+
+
+def test_a_robot_set_down_with_a_foot_off_the_ground_rises_as_on_rough_ground(robot):
+    gait = GaitParameters()
+    p = ReactiveParameters()
+    dip = lambda leg, foot: -gait.body_height - (0.02 if leg == 0 else 0.0)  # noqa: E731 - LF 20 mm above the ground
+    rises = {}
+    for name, ground in (("even", flat(gait.body_height)), ("uneven", dip)):
+        controller = ReactiveGait(robot, gait, frozenset({"load_sharing"}))
+        stance = controller.feet.copy()
+        drive(controller, 1, ground)
+        rises[name] = controller.roughness, float(np.mean(stance[1:5, 2] - controller.feet[1:5, 2]))
+    assert rises["even"][0] == 0.0 and rises["even"][1] == pytest.approx(0.0, abs=1e-12)  # the fixed gait's targets
+    roughness, rise = rises["uneven"]
+    assert roughness == pytest.approx(p.start_roughness, abs=1e-12)
+    assert rise > 0.001  # the stance targets go down by millimetres: the body goes up
 
 
 def test_with_searching_off_a_stance_foot_over_a_hole_stays_where_it_was_set_down(robot):
@@ -227,9 +243,9 @@ def test_a_waiting_lift_off_holds_the_phases_but_the_stance_walks_on(robot):
 def test_load_sharing_is_faster_on_rough_ground_than_on_even_ground(robot):
     gait = GaitParameters()
     rises = []
-    for roughness in (0.0, ReactiveParameters().rough):
-        controller = ReactiveGait(robot, gait, frozenset(PIECES) - {"load_sharing"})
-        controller.roughness = roughness
+    for roughness in (0.0, ReactiveParameters().rough):  # what the first tick takes it for: a foot is off the ground
+        parameters = ReactiveParameters(start_roughness=roughness)
+        controller = ReactiveGait(robot, gait, frozenset(PIECES) - {"load_sharing"}, parameters)
         before = controller.feet.copy()
         q = controller.stance().q
         normal = np.array([20.0, 0.0, 10.0, 10.0, 10.0, 0.0])  # LF overloaded, LM idle, RR in transfer

@@ -12,8 +12,9 @@ can each be switched off (:data:`~hexgait.controllers.reflexes.PIECES`):
 - ``elevator``: a foot that hits something in the first half of its transfer (a contact, or lagging behind its
   target) goes back a little, higher, and tries again on a higher arc;
 - ``posture``: the body is held at its height above the plane fitted through the stance feet, raised by the
-  ground's roughness (how far the last touch-downs were from the ground expected there), and parallel to that
-  plane; transfer arcs clear the roughness too, and aim that far below the expected ground;
+  ground's roughness (how far the last touch-downs were from the ground expected there; until they have measured
+  it, a start value where the robot was set down with a foot off the ground), and parallel to that plane; transfer
+  arcs clear the roughness too, and aim that far below the expected ground;
 - ``load_sharing``: an admittance on the stance feet drives each foot's load toward its share of the least-squares
   distribution that balances the body (no idle foot beside an overloaded one), a foot whose tangential-to-normal
   force ratio nears slipping taking more (forces estimated from the joint torques); it is three times faster on
@@ -92,6 +93,8 @@ class ReactiveParameters:
     obstacle_lag           m       0.03     a transfer foot this far behind its target has hit something
     posture_time           s       0.5      time constant of the body's height and attitude correction
     roughness_footholds    —       6        touch-downs the roughness is estimated over
+    start_roughness        m       0.05     the roughness taken where the robot was set down with a foot not
+                                            touching the ground, until touch-downs replace it
     raise_gain             —       1.0      the body is raised by this many times the roughness
     max_raise              m       0.10     the most the body is raised above its height on rough ground
     min_margin             m       0.01     the static margin a lift-off must leave
@@ -121,6 +124,7 @@ class ReactiveParameters:
     obstacle_lag: float = 0.03
     posture_time: float = 0.5
     roughness_footholds: int = 6
+    start_roughness: float = 0.05
     raise_gain: float = 1.0
     max_raise: float = 0.1
     min_margin: float = 0.01
@@ -214,16 +218,15 @@ class ReactiveGait(Controller):
         self.sent_q, self.sent_feet = self.stance().q, self.feet.copy()
         self.counts = dict.fromkeys(EVENTS, 0)
         self.detector.reset()
-        self.seated = False  # whether the first tick has sent the stance's unloaded feet searching for the ground
+        self.seated = False  # whether the first tick has looked at the ground the robot was set down on
 
     def events(self) -> dict[str, int]:
         return dict(self.counts)
 
     def step(self, observation: Observation) -> Command:
         senses = self._sense(observation)
-        if not self.seated and self.on("searching"):
-            self._seat()
-        self.seated = True
+        if not self.seated:
+            self._set_down()
         self._react(senses)
         if self.on("posture"):
             self._hold_posture(senses)
@@ -247,13 +250,24 @@ class ReactiveGait(Controller):
         com = tilt @ center_of_mass(observation.q, self.geometry, self.masses)
         return _Senses(tilt, feet_body @ tilt.T, feet_body, force, normal, made, broken, com)
 
-    def _seat(self) -> None:
-        """At the first tick, every stance foot that does not feel the ground searches for it, as a transfer's foot
-        does: on rough ground the robot was set down with some feet over holes, and a walk started on the feet that
-        happen to touch rocks and sags onto its belly. The schedule holds until they find it, and how far below the
-        expected ground they find it is the first estimate of the roughness."""
+    def _set_down(self) -> None:
+        """The first tick. A robot set down with a foot not touching the ground stands on uneven ground whose
+        roughness no touch-down has measured yet, and nothing senses the ground under its belly: the roughness is
+        taken as ``start_roughness`` (the body rises by it) until the next touch-downs replace that value. With
+        searching on, every stance foot that does not feel the ground searches for it, as a transfer's foot does
+        (a walk started on the feet that happen to touch rocks sags onto its belly); the schedule holds until they
+        find it."""
+        self.seated = True
+        contact = self.detector.contact
+        if not contact.all():
+            p = self.parameters
+            spread = (p.start_roughness + p.touch_tolerance) / 2.0  # the RMS that gives start_roughness
+            self.surprises.extend(spread * (-1.0) ** k for k in range(p.roughness_footholds))
+            self.roughness = self._measured_roughness()
+        if not self.on("searching"):
+            return
         for leg in range(6):
-            if self.mode[leg] == SUPPORT and not self.detector.contact[leg]:
+            if self.mode[leg] == SUPPORT and not contact[leg]:
                 self._search(leg, searched=2)  # it has stood there: no ticks to wait for a contact to be sensed
 
     # Reflexes.
@@ -327,12 +341,17 @@ class ReactiveGait(Controller):
         estimate."""
         if met is not None:
             self.surprises.append(float(met[2]) - self._expected_ground(self.feet[leg]))
-            spread = 2.0 * math.sqrt(float(np.mean(np.square(self.surprises))))
-            self.roughness = max(0.0, spread - self.parameters.touch_tolerance)  # a few mm are the feet's own give
+            self.roughness = self._measured_roughness()
             if np.linalg.norm(met - self.feet[leg]) >= self.parameters.touch_tolerance:
                 self.feet[leg] = met - np.array([0.0, 0.0, self.parameters.press])
         self.mode[leg] = SUPPORT
         self.transfers[leg] = None
+
+    def _measured_roughness(self) -> float:
+        """Twice the RMS of the last touch-downs' heights over the expected ground, less the few mm that are the
+        feet's own give, m."""
+        spread = 2.0 * math.sqrt(float(np.mean(np.square(self.surprises))))
+        return max(0.0, spread - self.parameters.touch_tolerance)
 
     # Posture and loads.
 

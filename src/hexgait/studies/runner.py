@@ -216,8 +216,7 @@ def walks_at_once(execution: Execution, params: dict[str, Any]) -> int:
     cluster or the GPU schedules its own)."""
     if execution.backend != "local":
         return 1
-    threaded, _ = _split_open_loop([Point("", params, "")])
-    return (execution.workers or os.cpu_count() or 1) if threaded else 1
+    return (execution.workers or os.cpu_count() or 1) if _open_loop(params) else 1
 
 
 def _run_local(points: Sequence[Point], workers: int, address: str | None) -> Iterator[dict[str, Any]]:
@@ -234,17 +233,21 @@ def _run_local(points: Sequence[Point], workers: int, address: str | None) -> It
         yield from _run_pool(pooled, workers)
 
 
+def _open_loop(params: dict[str, Any]) -> bool:
+    """Whether a walk of ``params`` is planned before it runs: the fixed gait, or a settings error (which its row
+    reports)."""
+    try:
+        return walk_settings(params).controller == "fixed"
+    except Exception:  # its own row says what is wrong
+        return True
+
+
 def _split_open_loop(points: Sequence[Point]) -> tuple[list[Point], list[Point]]:
-    """The points whose walk is planned before it runs (the fixed gait, or a settings error that their row
-    reports), and the others."""
+    """The points whose walk is planned before it runs, and the others."""
     threaded: list[Point] = []
     pooled: list[Point] = []
     for point in points:
-        try:
-            closed_loop = walk_settings(point.params).controller != "fixed"
-        except Exception:  # its own row says what is wrong
-            closed_loop = False
-        (pooled if closed_loop else threaded).append(point)
+        (threaded if _open_loop(point.params) else pooled).append(point)
     return threaded, pooled
 
 

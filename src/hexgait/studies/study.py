@@ -177,9 +177,10 @@ def run_study(
     ``controllers`` (None: the study's default), and write its figure and table into ``out``."""
     scenarios, fixed = study_scenarios(study, quick, overrides, controllers)
     sweeps: list[SweepSummary] = []
-    run = scenario_runner(store, execution or Execution(), robot, study.name, sweeps)
+    execution = execution or Execution()
+    run = scenario_runner(store, execution, robot, study.name, sweeps)
     rows = run(scenarios)
-    rows += study.refine(rows, fixed, run, walks_at_once(execution or Execution(), fixed))
+    rows += study.refine(rows, fixed, run, walks_at_once(execution, fixed))
     out.mkdir(parents=True, exist_ok=True)
     findings = study.analyse(rows)
     figure, table = out / f"{study.name}.png", out / f"{study.name}.csv"
