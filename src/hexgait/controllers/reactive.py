@@ -105,7 +105,7 @@ class ReactiveParameters:
     even_compliance        m/N·s   3e-4     the same on even ground (roughness 0), linear in between
     rough                  m       0.01     the roughness from which the full ``load_compliance`` applies
     load_deadband          —       0.5      a foot's load within this share of weight / 6 of its share is left alone
-    load_ratio             —       0.4      tangential-to-normal ratio above which a foot takes more load
+    load_ratio             —       0.25     tangential-to-normal ratio above which a foot takes more load
     tangential_compliance  m/N·s   1e-3     how fast a stance foot moves along the ground per newton of the
                                             tangential force it bears beyond its share (the feet pushing against
                                             each other)
@@ -134,7 +134,7 @@ class ReactiveParameters:
     even_compliance: float = 3e-4
     rough: float = 0.01
     load_deadband: float = 0.5
-    load_ratio: float = 0.4
+    load_ratio: float = 0.25
     tangential_compliance: float = 1e-3
 
 
