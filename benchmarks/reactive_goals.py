@@ -8,6 +8,7 @@ walks that got somewhere, and the wall time per walk.
 
     python benchmarks/reactive_goals.py rough --height 0.1 --seeds 20 --workers 2
     python benchmarks/reactive_goals.py rough --height 0.1 --gait tripod --speed 0.02 --seeds 20
+    python benchmarks/reactive_goals.py rough --height 0.1 --seeds 20 --rate 50
     python benchmarks/reactive_goals.py rough --height 0.05 --sensing estimated --sensor-delay 0.02
     python benchmarks/reactive_goals.py rough --height 0.05 --sensing estimated --sensor-delay 0.02 --servo mx106
     python benchmarks/reactive_goals.py slope --angles 30,35,40,42,45 --cycles 1
@@ -105,6 +106,8 @@ def scenarios(args: argparse.Namespace) -> list[tuple[str, dict[str, Any]]]:
     base: dict[str, Any] = {"gait": args.gait, "speed": args.speed, "cycles": args.cycles, "foot_radius": 0.3}
     if args.servo:
         base["servo"] = args.servo
+    if args.rate is not None:
+        base["rate"] = args.rate
     sensing = {"sensing": args.sensing, "sensor_delay": args.sensor_delay, "sensor_noise": args.sensor_noise}
     out = []
     for controller in args.controllers.split(","):
@@ -112,6 +115,8 @@ def scenarios(args: argparse.Namespace) -> list[tuple[str, dict[str, Any]]]:
         label = controller if controller == "fixed" else f"reactive {args.sensing} delay {args.sensor_delay:g} s"
         if args.servo:
             label += f" servo {args.servo}"
+        if args.rate is not None:
+            label += f" at {args.rate:g} Hz"
         if args.disable and controller == "reactive":
             senses = {**senses, "reactive_disable": args.disable}
             label += f" without {args.disable}"
@@ -170,6 +175,7 @@ def main() -> None:
     parser.add_argument("--gait", default="wave")
     parser.add_argument("--speed", type=float, default=0.01, help="m/s (default 0.01)")
     parser.add_argument("--cycles", type=int, default=5, help="gait cycles measured (default 5)")
+    parser.add_argument("--rate", type=float, help="Hz, the control rate of both controllers (default: the walk's, 20)")
     parser.add_argument("--controllers", default="fixed,reactive", help="comma-separated (default fixed,reactive)")
     parser.add_argument("--servo", help="the servo law (default: the walk's, coppeliasim)")
     parser.add_argument("--sensing", default="ideal", choices=SENSING_MODES)

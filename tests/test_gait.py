@@ -102,6 +102,23 @@ def test_transfer_arc_is_an_ellipse_from_pep_to_aep():
     np.testing.assert_allclose(((points[:, 0] - centre[0]) / a) ** 2 + ((points[:, 2] - centre[2]) / b) ** 2, 1.0)
 
 
+_POINTS = st.lists(st.floats(-0.3, 0.3), min_size=3, max_size=3).map(np.array)
+
+
+@settings(max_examples=60, deadline=None)
+@given(pep=_POINTS, aep=_POINTS, height=st.floats(0.0, 0.1), fraction=st.floats(0.0, 1.0), reach=st.floats(0.1, 1.0))
+def test_a_landing_transfer_keeps_the_arcs_height_and_is_over_its_end_from_its_reach_on(
+    pep, aep, height, fraction, reach
+):
+    arc = TransferArc(pep, aep, height)
+    position = arc.landing(fraction, reach)
+    assert position[2] == arc.at(fraction)[2]
+    np.testing.assert_allclose(position[:2], arc.at(min(1.0, fraction / reach))[:2], atol=1e-15)
+    if fraction >= reach:
+        np.testing.assert_allclose(position[:2], aep[:2], atol=1e-12)
+    np.testing.assert_array_equal(arc.landing(fraction, 1.0), arc.at(fraction))
+
+
 @settings(max_examples=60, deadline=None)
 @given(ticks=st.floats(-50, 50), vx=st.floats(-0.05, 0.05), w=st.floats(-0.5, 0.5))
 def test_powers_of_the_support_step_compose(ticks, vx, w):

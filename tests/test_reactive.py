@@ -74,6 +74,26 @@ def test_on_the_flat_no_reflex_fires_and_the_targets_are_the_fixed_gaits(robot):
     assert not any(controller.events().values())
 
 
+@pytest.mark.parametrize("rough", [False, True])
+def test_on_rough_ground_a_transfer_foot_is_over_its_touch_down_point_before_it_comes_down(robot, rough):
+    gait, p = GaitParameters(), ReactiveParameters()
+    ticks = gait.transfer_ticks + 1  # RR's transfer, lift-off to touch-down
+    controller = ReactiveGait(robot, gait, frozenset({"load_sharing"}))
+    controller.roughness = p.rough if rough else 0.0  # as the touch-downs would have measured it
+    commands = drive(controller, ticks, flat(gait.body_height))
+    feet = np.array([c.feet_body[RR] for c in commands])
+    fixed = FixedGait(robot, gait).plan(ticks).feet_body[:, RR]
+    if not rough:  # the paper's arc
+        np.testing.assert_allclose(feet, fixed, atol=1e-12)
+        return
+    swinging = ~np.array([c.contact[RR] for c in commands])  # it aims below the ground and meets it early
+    over = (np.arange(ticks) >= p.reach_share * gait.transfer_ticks) & swinging
+    assert np.count_nonzero(over) >= 3
+    np.testing.assert_allclose(feet[over, :2] - fixed[-1, :2], 0.0, atol=1e-12)  # over the touch-down point
+    assert np.all(feet[1:-1, 0] > fixed[1:-1, 0])  # ahead of the paper's arc on the way
+    assert np.all(np.diff(feet[over, 2]) < 0.0)  # coming down
+
+
 def test_a_foot_that_meets_a_block_early_joins_the_support_there(robot):
     gait = GaitParameters()
     block = -gait.body_height + 0.02  # 20 mm above the ground, under RR's touch-down

@@ -14,7 +14,9 @@ can each be switched off (:data:`~hexgait.controllers.reflexes.PIECES`):
 - ``posture``: the body is held at its height above the plane fitted through the stance feet, raised by the
   ground's roughness (how far the last touch-downs were from the ground expected there; until they have measured
   it, a start value where the robot was set down with a foot off the ground), and parallel to that plane; transfer
-  arcs clear the roughness too, and aim that far below the expected ground;
+  arcs clear the roughness too, aim that far below the expected ground and, on rough ground, are over their
+  touch-down point before they end, coming straight down (at 20 Hz a foot that meets the ground early is otherwise
+  dragged along it for the tick before its contact is sensed);
 - ``load_sharing``: an admittance on the stance feet drives each foot's load toward its share of the least-squares
   distribution that balances the body (no idle foot beside an overloaded one), a foot whose tangential-to-normal
   force ratio nears slipping taking more (forces estimated from the joint torques); it is three times faster on
@@ -103,12 +105,16 @@ class ReactiveParameters:
     load_compliance        m/N·s   1e-3     how fast a stance foot moves per newton off its share of the load, on
                                             ground at least ``rough`` rough
     even_compliance        m/N·s   3e-4     the same on even ground (roughness 0), linear in between
-    rough                  m       0.01     the roughness from which the full ``load_compliance`` applies
+    rough                  m       0.01     the roughness from which the full ``load_compliance`` and
+                                            ``reach_share`` apply
     load_deadband          —       0.5      a foot's load within this share of weight / 6 of its share is left alone
     load_ratio             —       0.25     tangential-to-normal ratio above which a foot takes more load
     tangential_compliance  m/N·s   1e-3     how fast a stance foot moves along the ground per newton of the
                                             tangential force it bears beyond its share (the feet pushing against
                                             each other)
+    reach_share            —       0.7      the share of a transfer after which its foot, with posture on, is over
+                                            its touch-down point and comes straight down, on ground at least
+                                            ``rough`` rough (on even ground the whole transfer, linear in between)
     =====================  ======  =======  ========================================================================
     """
 
@@ -136,6 +142,7 @@ class ReactiveParameters:
     load_deadband: float = 0.5
     load_ratio: float = 0.25
     tangential_compliance: float = 1e-3
+    reach_share: float = 0.7
 
 
 @dataclass
@@ -515,13 +522,23 @@ class ReactiveGait(Controller):
         transfer = self.transfers[leg]
         assert transfer is not None
         transfer.elapsed += 1
-        self.feet[leg] = transfer.arc.at(min(1.0, transfer.elapsed / transfer.duration))
+        fraction = min(1.0, transfer.elapsed / transfer.duration)
+        self.feet[leg] = transfer.arc.landing(fraction, self._reach())
         if transfer.elapsed < transfer.duration:
             return
         if self.on("searching") and not self.detector.contact[leg]:
             self._search(leg, searched=0)
             return
         self._touch_down(leg)
+
+    def _reach(self) -> float:
+        """The share of a transfer after which its foot is over its touch-down point: ``reach_share`` on ground at
+        least ``rough`` rough, where feet meet the ground early, the whole transfer (the paper's arc) on even
+        ground, linear in between."""
+        if not self.on("posture"):
+            return 1.0
+        p = self.parameters
+        return 1.0 - (1.0 - p.reach_share) * min(1.0, self.roughness / p.rough)
 
     def _search(self, leg: int, searched: int) -> None:
         """The leg's foot starts searching down from its target, ``searched`` ticks already counted."""

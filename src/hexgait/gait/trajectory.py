@@ -91,3 +91,11 @@ class TransferArc:
         half_chord = 0.5 * (self.touchdown - self.liftoff)
         lift = np.array([0.0, 0.0, self.step_height])
         return center + np.cos(eccentric) * half_chord + np.sin(eccentric) * lift
+
+    def landing(self, fraction: float, reach: float) -> np.ndarray:
+        """Position at ``fraction`` ∈ [0, 1] of a transfer that is over its touch-down point from ``reach`` ∈ (0, 1]
+        of it on and comes straight down: :meth:`at`'s horizontal motion done by then, its height kept, shape (3,),
+        m. A foot that meets the ground early then meets it with no horizontal speed."""
+        position = self.at(min(1.0, fraction / reach))
+        position[2] = self.at(fraction)[2]
+        return position
