@@ -58,6 +58,11 @@ def flat(height):
     return lambda leg, foot: -height
 
 
+def flat_but(legs, ground, height):
+    """The flat ground ``height`` below the body, but at ``ground`` (body frame, m) under the feet of ``legs``."""
+    return lambda leg, foot: ground if leg in legs else -height
+
+
 def test_with_every_piece_off_it_walks_the_fixed_gait(robot):
     for gait in (GaitParameters(), GaitParameters(pattern=named_pattern("tripod"), velocity=(0.02, 0.005))):
         plan = FixedGait(robot, gait).plan(240)
@@ -98,7 +103,7 @@ def test_a_foot_that_meets_a_block_early_joins_the_support_there(robot):
     gait = GaitParameters()
     block = -gait.body_height + 0.02  # 20 mm above the ground, under RR's touch-down
     controller = ReactiveGait(robot, gait, ISOLATED)
-    commands = drive(controller, 30, lambda leg, foot: block if leg == RR else -gait.body_height)
+    commands = drive(controller, 30, flat_but({RR}, block, gait.body_height))
     assert controller.events()["early_touchdown"] == 1
     landed = next(k for k, c in enumerate(commands) if c.contact[RR])
     assert landed < gait.transfer_ticks - 2  # before its arc ended
@@ -114,7 +119,7 @@ def test_a_foot_that_finds_a_hole_searches_down_while_the_others_hold_their_lift
     controller = ReactiveGait(robot, gait, ISOLATED)
     phases, modes, watch = phases_and_modes()
 
-    commands = drive(controller, 60, lambda leg, foot: bottom if leg == RR else -gait.body_height, watch)
+    commands = drive(controller, 60, flat_but({RR}, bottom, gait.body_height), watch)
     assert controller.events()["searching"] == 1
     searching = [k for k, m in enumerate(modes) if m[RR] == SEARCH]
     lowering = np.diff([commands[k].feet_body[RR, 2] for k in searching[2:]])
@@ -133,7 +138,7 @@ def test_a_stance_foot_set_down_over_a_hole_searches_for_the_ground_before_the_w
     controller = ReactiveGait(robot, gait, ISOLATED)
     phases, modes, watch = phases_and_modes()
 
-    commands = drive(controller, 40, lambda leg, foot: bottom if leg == lf else -gait.body_height, watch)
+    commands = drive(controller, 40, flat_but({lf}, bottom, gait.body_height), watch)
     searching = [k for k, m in enumerate(modes) if m[lf] == SEARCH]
     assert searching[0] == 0 and searching == list(range(len(searching)))  # from the first tick until it meets it
     lowering = np.diff([commands[k].feet_body[lf, 2] for k in searching])
@@ -148,7 +153,7 @@ def test_a_stance_foot_set_down_over_a_hole_searches_for_the_ground_before_the_w
 def test_a_robot_set_down_with_a_foot_off_the_ground_rises_as_on_rough_ground(robot):
     gait = GaitParameters()
     p = ReactiveParameters()
-    dip = lambda leg, foot: -gait.body_height - (0.02 if leg == 0 else 0.0)  # noqa: E731 - LF 20 mm above the ground
+    dip = flat_but({0}, -gait.body_height - 0.02, gait.body_height)  # LF 20 mm above the ground
     rises = {}
     for name, ground in (("even", flat(gait.body_height)), ("uneven", dip)):
         controller = ReactiveGait(robot, gait, frozenset({"load_sharing"}))
@@ -165,12 +170,7 @@ def test_with_searching_off_a_stance_foot_over_a_hole_stays_where_it_was_set_dow
     gait = GaitParameters()
     controller = ReactiveGait(robot, gait, ISOLATED | {"searching"})
     modes = []
-    drive(
-        controller,
-        5,
-        lambda leg, foot: -gait.body_height - (0.03 if leg == 0 else 0.0),
-        lambda c: modes.append(c.mode[0]),
-    )
+    drive(controller, 5, flat_but({0}, -gait.body_height - 0.03, gait.body_height), lambda c: modes.append(c.mode[0]))
     assert modes == [SUPPORT] * 5
 
 
@@ -225,7 +225,7 @@ def test_a_lift_off_waits_while_the_support_left_would_not_hold_the_body(robot):
     rm, unloaded = 4, (1, 2)  # LM and LR carry nothing: without RM the body would stand on LF, RF and RR
     modes = []
     watch = lambda c: modes.append(list(c.mode))  # noqa: E731
-    drive(controller, 70, lambda leg, foot: -1.0 if leg in unloaded else -gait.body_height, watch)
+    drive(controller, 70, flat_but(unloaded, -1.0, gait.body_height), watch)
     assert controller.events()["liftoff_delayed"] >= 1
     scheduled = 19  # the step after which RM is in transfer in the fixed gait
     assert modes[scheduled][rm] == SUPPORT and TRANSFER in [m[rm] for m in modes[scheduled:]]
@@ -239,7 +239,7 @@ def test_a_lift_off_waits_for_all_but_one_of_the_supporting_feet_loaded(robot):
     assert stability_margin(np.zeros(2), feet) > 5 * ReactiveParameters().min_margin
     modes = []
     watch = lambda c: modes.append(list(c.mode))  # noqa: E731
-    drive(controller, 70, lambda leg, foot: -1.0 if leg in unloaded else -gait.body_height, watch)
+    drive(controller, 70, flat_but(unloaded, -1.0, gait.body_height), watch)
     assert controller.min_loaded == 4 and controller.events()["liftoff_delayed"] >= 1
     assert modes[19][rm] == SUPPORT  # in transfer at this step in the fixed gait
 
@@ -249,7 +249,7 @@ def test_a_waiting_lift_off_holds_the_phases_but_the_stance_walks_on(robot):
     controller = ReactiveGait(robot, gait, ISOLATED | {"searching"}, ReactiveParameters(shift_speed=0.0))
     seen = []
     watch = lambda c: seen.append((c.phase.copy(), c.feet.copy(), c.delay, list(c.mode)))  # noqa: E731
-    drive(controller, 40, lambda leg, foot: -1.0 if leg in (1, 2) else -gait.body_height, watch)
+    drive(controller, 40, flat_but({1, 2}, -1.0, gait.body_height), watch)
     waited = [k for k in range(1, len(seen)) if seen[k][2] > 0]
     assert len(waited) == round(ReactiveParameters().max_delay * gait.rate)  # then the lift-off goes ahead
     for k in waited:
@@ -331,7 +331,7 @@ def test_a_tripod_stance_gives_way_to_its_internal_forces_and_leaves_its_normal_
 
 def test_the_reflex_counts_start_again_at_reset(robot):
     controller = ReactiveGait(robot, GaitParameters(), ISOLATED)
-    drive(controller, 30, lambda leg, foot: -0.0525 if leg == RR else -0.0625)
+    drive(controller, 30, flat_but({RR}, -0.0525, 0.0625))
     assert controller.events()["early_touchdown"] == 1
     controller.reset()
     assert not any(controller.events().values())
