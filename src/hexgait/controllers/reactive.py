@@ -423,8 +423,7 @@ class ReactiveGait(Controller):
                 share *= normal.sum() / max(float(share.sum()), 1e-9)
             error = normal - share
             error -= np.clip(error, -self.deadband, self.deadband)
-            roughness = min(1.0, self.roughness / p.rough)
-            compliance = p.even_compliance + (p.load_compliance - p.even_compliance) * roughness
+            compliance = p.even_compliance + (p.load_compliance - p.even_compliance) * self._rough_share()
             self.feet[support] += (compliance / self.gait.rate * error)[:, None] * (senses.tilt.T @ up)
         loaded = along > 0.0
         if np.count_nonzero(loaded) >= 3:
@@ -537,8 +536,12 @@ class ReactiveGait(Controller):
         ground, linear in between."""
         if not self.on("posture"):
             return 1.0
-        p = self.parameters
-        return 1.0 - (1.0 - p.reach_share) * min(1.0, self.roughness / p.rough)
+        return 1.0 - (1.0 - self.parameters.reach_share) * self._rough_share()
+
+    def _rough_share(self) -> float:
+        """How rough the ground is on the scale from even (0) to ``rough`` and beyond (1): where the gains and the
+        transfer's reach that differ between even and rough ground stand."""
+        return min(1.0, self.roughness / self.parameters.rough)
 
     def _search(self, leg: int, searched: int) -> None:
         """The leg's foot starts searching down from its target, ``searched`` ticks already counted."""
