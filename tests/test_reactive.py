@@ -174,7 +174,7 @@ def test_with_searching_off_a_stance_foot_over_a_hole_stays_where_it_was_set_dow
     assert modes == [SUPPORT] * 5
 
 
-def test_a_swing_foot_that_hits_a_wall_retracts_lifts_higher_and_gets_over(robot):
+def test_a_swing_foot_that_hits_a_wall_lifts_higher_from_where_it_was_stopped_and_gets_over(robot):
     gait = GaitParameters()
     controller = ReactiveGait(robot, gait, ISOLATED)
     home, touchdown = controller.generator.home[RR], controller.generator.touchdown[RR]
@@ -190,6 +190,8 @@ def test_a_swing_foot_that_hits_a_wall_retracts_lifts_higher_and_gets_over(robot
     over = (path[:, 0] >= wall_x - 0.005) & (path[:, 0] <= wall_x + 0.005)
     assert np.any(over & (path[:, 2] > wall_top)), "the foot never passed above the wall"
     assert controller.mode[RR] != TRANSFER and commands[-1].feet_body[RR, 2] == pytest.approx(-gait.body_height)
+    steps = np.linalg.norm(np.diff(path, axis=0), axis=1)  # the arcs move the foot a few mm a tick
+    assert steps.max() < 0.015, "the retry's target jumped away from where the foot was stopped"
 
 
 def test_the_contact_that_sent_a_foot_back_is_not_taken_for_a_second_obstacle(robot):

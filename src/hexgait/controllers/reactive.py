@@ -10,7 +10,7 @@ can each be switched off (:data:`~hexgait.controllers.reflexes.PIECES`):
   (or as far as the leg reaches); meanwhile no other leg lifts off. At the first tick, so does every stance foot
   that does not feel the ground (the robot was set down with it over a hole);
 - ``elevator``: a foot that hits something in the first half of its transfer (a contact, or lagging behind its
-  target) goes back a little, higher, and tries again on a higher arc;
+  target) tries again from where it was stopped, on a higher arc;
 - ``posture``: the body is held at its height above the plane fitted through the stance feet, raised by the
   ground's roughness (how far the last touch-downs were from the ground expected there; until they have measured
   it, a start value where the robot was set down with a foot off the ground), and parallel to that plane; transfer
@@ -90,7 +90,6 @@ class ReactiveParameters:
     search_speed           m/s     0.08     how fast a searching foot goes down
     search_depth           m       0.10     how far below its planned touch-down a foot searches
     elevator_lift          m       0.03     how much higher each retry of the elevator reflex goes
-    elevator_retract       m       0.02     how far back a foot that hit an obstacle goes
     elevator_retries       —       3        retries of one transfer
     obstacle_lag           m       0.03     a transfer foot this far behind its target has hit something
     posture_time           s       0.5      time constant of the body's height and attitude correction
@@ -125,7 +124,6 @@ class ReactiveParameters:
     search_speed: float = 0.08
     search_depth: float = 0.10
     elevator_lift: float = 0.03
-    elevator_retract: float = 0.02
     elevator_retries: int = 3
     obstacle_lag: float = 0.03
     posture_time: float = 0.5
@@ -315,19 +313,15 @@ class ReactiveGait(Controller):
         return float((self.sent_feet[leg, :2] - senses.feet_body[leg, :2]) @ direction / length)
 
     def _elevate(self, leg: int, transfer: _Transfer, senses: _Senses) -> None:
-        """The elevator reflex: back a little and up from where the foot is, then an arc whose midpoint is
-        ``elevator_lift`` above the higher of the last arc's midpoint and the point the foot hit. The retry counts a
-        contact again only once its foot has been sensed off the ground: the one that sent it back is still sensed
-        for a tick or two, and is not a second obstacle."""
-        p = self.parameters
+        """The elevator reflex: a new arc from where the foot was stopped, its midpoint ``elevator_lift`` above the
+        higher of the last arc's midpoint and that point. It starts where the foot is, not a step back and up from
+        there: a target that jumps is overshot by the servo (with the paper's law by up to 0.1 m), which reads as
+        another obstacle, and the retries ran away. The retry counts a contact again only once its foot has been
+        sensed off the ground: the one that sent it back is still sensed for a tick or two, and is not a second
+        obstacle."""
         arc = transfer.arc
-        direction = arc.touchdown - arc.liftoff
-        direction[2] = 0.0
-        length = float(np.linalg.norm(direction))
-        back = direction / length * p.elevator_retract if length > 1e-6 else np.zeros(3)
-        hit = senses.feet_body[leg]
-        middle = max(float(arc.at(0.5)[2]), float(hit[2])) + p.elevator_lift
-        start = hit - back + np.array([0.0, 0.0, p.elevator_lift])
+        start = senses.feet_body[leg].copy()
+        middle = max(float(arc.at(0.5)[2]), float(start[2])) + self.parameters.elevator_lift
         clearance = middle - max(float(start[2]), float(arc.touchdown[2]))
         remaining = max(transfer.duration - transfer.elapsed, math.ceil(self.gait.transfer_ticks / 2))
         self.transfers[leg] = replace(

@@ -7,7 +7,7 @@ from hexgait.errors import HexgaitError
 PIECES: dict[str, str] = {
     "touchdown": "an early touch-down ends the transfer where the foot meets the ground",
     "searching": "a late touch-down lowers the foot further, down to a depth limit, while no other leg lifts off",
-    "elevator": "a swing foot that hits an obstacle retracts, lifts higher and tries again",
+    "elevator": "a swing foot that hits an obstacle tries again from where it was stopped, higher",
     "posture": "body height above the foothold plane held (raised on rough ground), body parallel to it",
     "load_sharing": "stance feet pressed or relieved so that no foot nears slipping while others idle",
     "stability": "a lift-off waits, the body shifting, while the support left would be too small",
