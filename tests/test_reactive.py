@@ -194,10 +194,9 @@ def test_a_swing_foot_that_hits_a_wall_lifts_higher_from_where_it_was_stopped_an
     assert steps.max() < 0.015, "the retry's target jumped away from where the foot was stopped"
 
 
-def test_the_contact_that_sent_a_foot_back_is_not_taken_for_a_second_obstacle(robot):
+def test_the_contact_that_fired_a_retry_is_not_taken_for_a_second_obstacle(robot):
     """The wall's contact is still sensed for two ticks after the foot has left it (a late, slow reading): one
-    retry, one lift higher, gets over the wall, and the lingering contact sends the foot neither back nor higher
-    again."""
+    retry, one lift higher, gets over the wall, and the lingering contact fires no second retry."""
     gait = GaitParameters()
     controller = ReactiveGait(robot, gait, ISOLATED)
     home, touchdown = controller.generator.home[RR], controller.generator.touchdown[RR]

@@ -317,7 +317,7 @@ class ReactiveGait(Controller):
         higher of the last arc's midpoint and that point. It starts where the foot is, not a step back and up from
         there: a target that jumps is overshot by the servo (with the paper's law by up to 0.1 m), which reads as
         another obstacle, and the retries ran away. The retry counts a contact again only once its foot has been
-        sensed off the ground: the one that sent it back is still sensed for a tick or two, and is not a second
+        sensed off the ground: the one that fired it is still sensed for a tick or two, and is not a second
         obstacle."""
         arc = transfer.arc
         start = senses.feet_body[leg].copy()
