@@ -2,6 +2,8 @@
 scripted ground would report after the command before (a foot is loaded when its target is at or below the ground
 under it)."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -275,6 +277,34 @@ def test_load_sharing_is_faster_on_rough_ground_than_on_even_ground(robot):
         rises.append(controller.feet[1, 2] - before[1, 2] - (controller.feet[4, 2] - before[4, 2]))
     p = ReactiveParameters()
     assert rises[0] < 0.0 and rises[1] == pytest.approx(rises[0] * p.load_compliance / p.even_compliance, rel=1e-9)
+
+
+def _stance_leads(robot, parameters, ticks):
+    """How far each tick's stance targets lead the feet of a robot whose servos do not follow (the joints stay in
+    the standing stance) while posture raises its body: set down with a foot off the ground, it takes the ground
+    for rough and keeps trying to rise. Returns each tick's leads, of the legs in support before and after it, m."""
+    gait = GaitParameters(velocity=(0.0, 0.0))
+    controller = ReactiveGait(robot, gait, frozenset({"searching", "load_sharing", "stability"}), parameters)
+    stance = controller.stance()
+    zeros = np.zeros((6, 4))
+    leads = []
+    for tick in range(ticks):
+        force = np.full(6, LOAD)
+        force[0] = 0.0 if tick == 0 else LOAD  # the first tick finds the left front foot off the ground
+        before = np.array([m == SUPPORT for m in controller.mode])
+        controller.step(Observation(tick, tick / gait.rate, stance.q, zeros, zeros, force, np.array([1.0, 0, 0, 0])))
+        supporting = before & np.array([m == SUPPORT for m in controller.mode])
+        leads.append(np.linalg.norm(controller.feet - stance.feet_body, axis=1)[supporting])
+    return leads
+
+
+def test_stance_targets_never_run_away_from_feet_that_cannot_follow_them(robot):
+    p = ReactiveParameters()
+    leads = _stance_leads(robot, p, 100)
+    assert max(lead.max() for lead in leads) <= p.stance_lead + 1e-12
+    assert leads[-1].max() == pytest.approx(p.stance_lead)  # posture did push them as far as it may
+    unbounded = _stance_leads(robot, replace(p, stance_lead=np.inf), 100)
+    assert unbounded[-1].max() > 3 * p.stance_lead  # what the limit holds back: the correction piling up
 
 
 def _feet_after_one_tick(controller, force_body):

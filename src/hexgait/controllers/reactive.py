@@ -29,10 +29,11 @@ can each be switched off (:data:`~hexgait.controllers.reflexes.PIECES`):
 
 While one leg searches, the schedule holds: no leg lifts off, the stance feet stand still, the transfers under way
 go on. While a lift-off waits, the phases hold but the body walks on: the stance feet keep Eq. 15's motion, so that
-the wait costs no travel. It uses only an :class:`~hexgait.controllers.base.Observation` — joint angles and
-torques, the IMU, the feet's normal forces, or, without foot sensors, their estimate from the torques
-(:mod:`hexgait.kinematics.statics`) — so that it can run on the robot's servo bus too. With every piece switched
-off it walks the fixed gait's targets.
+the wait costs no travel. Posture and load sharing move the stance targets by increments; none leads the foot
+sensed under it by more than ``stance_lead``, so that what the servos cannot follow does not pile up. It uses only
+an :class:`~hexgait.controllers.base.Observation` — joint angles and torques, the IMU, the feet's normal forces,
+or, without foot sensors, their estimate from the torques (:mod:`hexgait.kinematics.statics`) — so that it can
+run on the robot's servo bus too. With every piece switched off it walks the fixed gait's targets.
 """
 
 from __future__ import annotations
@@ -114,6 +115,9 @@ class ReactiveParameters:
     reach_share            —       0.7      the share of a transfer after which its foot, with posture on, is over
                                             its touch-down point and comes straight down, on ground at least
                                             ``rough`` rough (on even ground the whole transfer, linear in between)
+    stance_lead            m       0.05     the farthest a stance foot's target, with posture or load sharing on,
+                                            leads the foot sensed there (what the servos cannot follow is not
+                                            accumulated)
     =====================  ======  =======  ========================================================================
     """
 
@@ -141,6 +145,7 @@ class ReactiveParameters:
     load_ratio: float = 0.25
     tangential_compliance: float = 1e-3
     reach_share: float = 0.7
+    stance_lead: float = 0.05
 
 
 @dataclass
@@ -237,6 +242,8 @@ class ReactiveGait(Controller):
             self._hold_posture(senses)
         if self.on("load_sharing"):
             self._share_load(senses)
+        if self.on("posture") or self.on("load_sharing"):
+            self._limit_lead(senses)
         command = self._command(observation.t)
         self._advance(senses)
         return command
@@ -424,6 +431,19 @@ class ReactiveGait(Controller):
             ratio_vector = tangential[loaded].sum(axis=0) / along[loaded].sum()
             internal = np.where(loaded[:, None], tangential - along[:, None] * ratio_vector, 0.0)
             self.feet[support] += (p.tangential_compliance / self.gait.rate * internal) @ senses.tilt
+
+    def _limit_lead(self, senses: _Senses) -> None:
+        """Anti-windup: a stance foot on the ground keeps its target within ``stance_lead`` of where the foot is
+        sensed. Posture and load sharing move the targets by increments, each tick, toward a body pose or a load;
+        where the servos cannot follow (torque-limited on three feet, a foot against a rock), those increments
+        would pile up, the target running away from the foot (by 100–300 mm on rough ground, with the tripod), and
+        the ground expected from the targets, the roughness measured against it and the next lift-off with them."""
+        stance = self._support()
+        lead = self.feet - senses.feet_body
+        length = np.linalg.norm(lead, axis=1)
+        over = stance & (length > self.parameters.stance_lead)
+        scale = self.parameters.stance_lead / length[over]
+        self.feet[over] = senses.feet_body[over] + lead[over] * scale[:, None]
 
     # Targets.
 
