@@ -183,6 +183,20 @@ def test_the_fingerprint_changes_with_the_source(tmp_path, monkeypatch):
     assert before != after
 
 
+def test_the_fingerprint_and_the_report_name_numpys_vector_paths(monkeypatch):
+    import hexgait.fingerprint as fingerprint
+
+    fingerprints, texts = [], []
+    for features in (["X86_V3"], ["X86_V3", "X86_V4", "AVX512_ICL"], []):  # AVX2, AVX-512, none dispatched
+        monkeypatch.setattr(fingerprint, "numpy_simd", lambda features=features: features)
+        fingerprint.source_fingerprint.cache_clear()
+        fingerprints.append(fingerprint.source_fingerprint())
+        texts.append(fingerprint.platform_text())
+    fingerprint.source_fingerprint.cache_clear()
+    assert len(set(fingerprints)) == 3
+    assert texts[1].endswith("with SIMD X86_V3, X86_V4, AVX512_ICL") and texts[2].endswith("baseline only")
+
+
 def test_warmup_cycles_move_the_measured_window_by_whole_cycles(robot):
     two = simulate_walk(robot, walk_settings({"servo": "mx106", "cycle_time": 1.2, "speed": 0.02, "cycles": 2}))
     warm = simulate_walk(robot, walk_settings({"servo": "mx106", "cycle_time": 1.2, "speed": 0.02, "warmup_cycles": 1}))
