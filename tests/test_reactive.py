@@ -280,31 +280,38 @@ def test_load_sharing_is_faster_on_rough_ground_than_on_even_ground(robot):
 
 
 def _stance_leads(robot, parameters, ticks):
-    """How far each tick's stance targets lead the feet of a robot whose servos do not follow (the joints stay in
-    the standing stance) while posture raises its body: set down with a foot off the ground, it takes the ground
-    for rough and keeps trying to rise. Returns each tick's leads, of the legs in support before and after it, m."""
+    """How far a robot's stance targets lead its feet when its servos do not follow while posture keeps correcting:
+    the joints hold its left feet 60 mm higher than its right, a ground tilted under the body and nearer to it,
+    which posture keeps turning and raising the body to match. Returns the largest lead of the legs in support
+    before and after each tick, in the body's x–y plane and along its z axis (m), and the workspace-limited count."""
     gait = GaitParameters(velocity=(0.0, 0.0))
     controller = ReactiveGait(robot, gait, frozenset({"searching", "load_sharing", "stability"}), parameters)
-    stance = controller.stance()
+    feet = controller.stance().feet_body.copy()
+    feet[feet[:, 1] > 0.0, 2] += 0.06
+    q = controller.generator.joint_targets(feet, 0.0)
     zeros = np.zeros((6, 4))
-    leads = []
+    along, vertical = [], []
     for tick in range(ticks):
-        force = np.full(6, LOAD)
-        force[0] = 0.0 if tick == 0 else LOAD  # the first tick finds the left front foot off the ground
         before = np.array([m == SUPPORT for m in controller.mode])
-        controller.step(Observation(tick, tick / gait.rate, stance.q, zeros, zeros, force, np.array([1.0, 0, 0, 0])))
+        observation = Observation(tick, tick / gait.rate, q, zeros, zeros, np.full(6, LOAD), np.array([1.0, 0, 0, 0]))
+        controller.step(observation)
         supporting = before & np.array([m == SUPPORT for m in controller.mode])
-        leads.append(np.linalg.norm(controller.feet - stance.feet_body, axis=1)[supporting])
-    return leads
+        lead = (controller.feet - feet)[supporting]
+        along.append(np.linalg.norm(lead[:, :2], axis=1).max())
+        vertical.append(np.abs(lead[:, 2]).max())
+    return np.array(along), np.array(vertical), controller.events()["workspace_limited"]
 
 
 def test_stance_targets_never_run_away_from_feet_that_cannot_follow_them(robot):
     p = ReactiveParameters()
-    leads = _stance_leads(robot, p, 100)
-    assert max(lead.max() for lead in leads) <= p.stance_lead + 1e-12
-    assert leads[-1].max() == pytest.approx(p.stance_lead)  # posture did push them as far as it may
-    unbounded = _stance_leads(robot, replace(p, stance_lead=np.inf), 100)
-    assert unbounded[-1].max() > 3 * p.stance_lead  # what the limit holds back: the correction piling up
+    along, vertical, limited = _stance_leads(robot, p, 100)
+    assert along.max() <= p.stance_lead + 1e-12 and vertical.max() <= p.stance_lead_z + 1e-12
+    assert along[-1] == pytest.approx(p.stance_lead) and vertical[-1] == pytest.approx(p.stance_lead_z)
+    free_along, free_vertical, free_limited = _stance_leads(
+        robot, replace(p, stance_lead=10.0, stance_lead_z=10.0), 100
+    )
+    assert free_along.max() > 1.4 * p.stance_lead and free_vertical.max() > 2 * p.stance_lead_z  # what they hold back
+    assert free_limited > 10 * max(limited, 1)  # run away, the targets leave the legs' reach
 
 
 def _feet_after_one_tick(controller, force_body):

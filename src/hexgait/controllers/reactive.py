@@ -30,10 +30,11 @@ can each be switched off (:data:`~hexgait.controllers.reflexes.PIECES`):
 While one leg searches, the schedule holds: no leg lifts off, the stance feet stand still, the transfers under way
 go on. While a lift-off waits, the phases hold but the body walks on: the stance feet keep Eq. 15's motion, so that
 the wait costs no travel. Posture and load sharing move the stance targets by increments; none leads the foot
-sensed under it by more than ``stance_lead``, so that what the servos cannot follow does not pile up. It uses only
-an :class:`~hexgait.controllers.base.Observation` — joint angles and torques, the IMU, the feet's normal forces,
-or, without foot sensors, their estimate from the torques (:mod:`hexgait.kinematics.statics`) — so that it can
-run on the robot's servo bus too. With every piece switched off it walks the fixed gait's targets.
+sensed under it by more than ``stance_lead`` (``stance_lead_z`` along z), so that what the servos cannot follow does
+not pile up. It uses only an :class:`~hexgait.controllers.base.Observation` — joint angles and torques, the IMU,
+the feet's normal forces, or, without foot sensors, their estimate from the torques
+(:mod:`hexgait.kinematics.statics`) — so that it can run on the robot's servo bus too. With every piece switched
+off it walks the fixed gait's targets.
 """
 
 from __future__ import annotations
@@ -116,8 +117,9 @@ class ReactiveParameters:
                                             its touch-down point and comes straight down, on ground at least
                                             ``rough`` rough (on even ground the whole transfer, linear in between)
     stance_lead            m       0.05     the farthest a stance foot's target, with posture or load sharing on,
-                                            leads the foot sensed there (what the servos cannot follow is not
-                                            accumulated)
+                                            leads the foot sensed there in the body's x–y plane (what the servos
+                                            cannot follow is not accumulated)
+    stance_lead_z          m       0.10     the same along the body's z axis (a riser's height)
     =====================  ======  =======  ========================================================================
     """
 
@@ -146,6 +148,7 @@ class ReactiveParameters:
     tangential_compliance: float = 1e-3
     reach_share: float = 0.7
     stance_lead: float = 0.05
+    stance_lead_z: float = 0.1
 
 
 @dataclass
@@ -434,16 +437,19 @@ class ReactiveGait(Controller):
 
     def _limit_lead(self, senses: _Senses) -> None:
         """Anti-windup: a stance foot on the ground keeps its target within ``stance_lead`` of where the foot is
-        sensed. Posture and load sharing move the targets by increments, each tick, toward a body pose or a load;
-        where the servos cannot follow (torque-limited on three feet, a foot against a rock), those increments
-        would pile up, the target running away from the foot (by 100–300 mm on rough ground, with the tripod), and
-        the ground expected from the targets, the roughness measured against it and the next lift-off with them."""
+        sensed in the body's x–y plane, and within ``stance_lead_z`` along z. Posture and load sharing move the
+        targets by increments, each tick, toward a body pose or a load; where the servos cannot follow
+        (torque-limited on three feet, a foot against a rock), those increments would pile up, the target running
+        away from the foot (by 100–300 mm on rough ground, with the tripod, mostly along the ground: the posture's
+        rotations swing the targets about the body), and the ground expected from the targets, the roughness
+        measured against it and the next lift-off with them. Along z the bound is wider: a body rising onto a
+        step presses its stance feet down by about the riser's height."""
         stance = self._support()
-        lead = self.feet - senses.feet_body
-        length = np.linalg.norm(lead, axis=1)
-        over = stance & (length > self.parameters.stance_lead)
-        scale = self.parameters.stance_lead / length[over]
-        self.feet[over] = senses.feet_body[over] + lead[over] * scale[:, None]
+        lead = self.feet[stance] - senses.feet_body[stance]
+        along = np.linalg.norm(lead[:, :2], axis=1)
+        lead[:, :2] *= (self.parameters.stance_lead / np.maximum(along, self.parameters.stance_lead))[:, None]
+        lead[:, 2] = np.clip(lead[:, 2], -self.parameters.stance_lead_z, self.parameters.stance_lead_z)
+        self.feet[stance] = senses.feet_body[stance] + lead
 
     # Targets.
 
