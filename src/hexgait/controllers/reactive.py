@@ -444,12 +444,14 @@ class ReactiveGait(Controller):
         rotations swing the targets about the body), and the ground expected from the targets, the roughness
         measured against it and the next lift-off with them. Along z the bound is wider: a body rising onto a
         step presses its stance feet down by about the riser's height."""
-        stance = self._support()
-        lead = self.feet[stance] - senses.feet_body[stance]
+        p = self.parameters
+        lead = self.feet - senses.feet_body
         along = np.linalg.norm(lead[:, :2], axis=1)
-        lead[:, :2] *= (self.parameters.stance_lead / np.maximum(along, self.parameters.stance_lead))[:, None]
-        lead[:, 2] = np.clip(lead[:, 2], -self.parameters.stance_lead_z, self.parameters.stance_lead_z)
-        self.feet[stance] = senses.feet_body[stance] + lead
+        over = self._support() & ((along > p.stance_lead) | (np.abs(lead[:, 2]) > p.stance_lead_z))
+        bounded = lead[over]
+        bounded[:, :2] *= (p.stance_lead / np.maximum(along[over], p.stance_lead))[:, None]
+        bounded[:, 2] = np.clip(bounded[:, 2], -p.stance_lead_z, p.stance_lead_z)
+        self.feet[over] = senses.feet_body[over] + bounded  # the others untouched, to the bit
 
     # Targets.
 
