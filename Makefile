@@ -44,8 +44,12 @@ video: venv $(BIN)/.demo
 reproduce: venv $(BIN)/.demo
 	$(BIN)/hexgait reproduce --out $(OUT)/reproduce
 
+# The recorded numbers (tests/data/behaviour_recorded.json, docs/reproduction) are NumPy's AVX2 bits: its AVX-512
+# loops round differently in the last bit (docs/studies.md, "Stale rows"), so the tests run on its AVX2 paths.
+AVX2_PATHS = NPY_DISABLE_CPU_FEATURES="X86_V4 AVX512_ICL AVX512_SPR"
+
 test: venv $(BIN)/.test
-	$(BIN)/python -m pytest
+	$(AVX2_PATHS) $(BIN)/python -m pytest
 
 lint: venv $(BIN)/.test
 	$(BIN)/ruff check .
