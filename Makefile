@@ -40,13 +40,14 @@ video: venv $(BIN)/.demo
 	mkdir -p $(OUT)
 	$(BIN)/hexgait walk --video $(OUT)/walk.mp4
 
+# The recorded numbers (tests/data/behaviour_recorded.json, docs/reproduction) are NumPy's AVX2 bits: its AVX-512
+# loops round differently in the last bit (docs/studies.md, "Stale rows"), so the tests and the reproduction run on
+# its AVX2 paths, on any CPU.
+AVX2_PATHS = NPY_DISABLE_CPU_FEATURES="X86_V4 AVX512_ICL AVX512_SPR"
+
 # The paper's four studies and REPORT.md against its claims (a few minutes on two cores; --quick: about one).
 reproduce: venv $(BIN)/.demo
-	$(BIN)/hexgait reproduce --out $(OUT)/reproduce
-
-# The recorded numbers (tests/data/behaviour_recorded.json, docs/reproduction) are NumPy's AVX2 bits: its AVX-512
-# loops round differently in the last bit (docs/studies.md, "Stale rows"), so the tests run on its AVX2 paths.
-AVX2_PATHS = NPY_DISABLE_CPU_FEATURES="X86_V4 AVX512_ICL AVX512_SPR"
+	$(AVX2_PATHS) $(BIN)/hexgait reproduce --out $(OUT)/reproduce
 
 test: venv $(BIN)/.test
 	$(AVX2_PATHS) $(BIN)/python -m pytest

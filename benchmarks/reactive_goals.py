@@ -13,15 +13,17 @@ walks that got somewhere, and the wall time per walk.
     python benchmarks/reactive_goals.py rough --height 0.05 --sensing estimated --sensor-delay 0.02 --servo mx106
     python benchmarks/reactive_goals.py slope --angles 30,35,40,42,45 --cycles 1
     python benchmarks/reactive_goals.py flat
-    python benchmarks/reactive_goals.py curb --step 0.1 --speed 0.02 --cycles 10 --headings=-10,-5,0,5,10
-    python benchmarks/reactive_goals.py stairs --step 0.06 --speed 0.02 --cycles 10
+    python benchmarks/reactive_goals.py curb --step 0.1 --speed 0.02 --cycles 10 --headings=-10,0,10 --foot-radius 0.35
+    python benchmarks/reactive_goals.py stairs --step 0.06 --speed 0.02 --cycles 10 --foot-radius 0.35
     python benchmarks/reactive_goals.py rocks --step 0.15 --correlation 0.25 --seeds 10 --speed 0.02 --cycles 10
     python benchmarks/reactive_goals.py terrain --terrain heightmap:ground.csv --grid-spacing 0.01
 
 Slopes, obstacles and single terrains also print each walk: its progress, and whether it fell or slipped (a slope
-is *climbed* when the walk neither falls nor slips, as in the slope study). Curbs, stairs and rock fields are the
-terrain kinds of ``--terrain``: ``curb:STEP:DISTANCE`` and ``stairs:STEP:TREAD:DISTANCE`` walked from each of
-``--headings`` (degrees), and ``rocks:STEP:CORRELATION:SEED`` over ``--seeds`` seeds from ``--first-seed``.
+is *climbed* when the walk neither falls nor slips, as in the slope study; a curb or stairs when it does not fall
+and ends with every foot at least 90 % of a step up, ``lowest_foot_m`` in the world frame). Curbs, stairs and rock
+fields are the terrain kinds of ``--terrain``: ``curb:STEP:DISTANCE`` and ``stairs:STEP:TREAD:DISTANCE`` walked from
+each of ``--headings`` (degrees), and ``rocks:STEP:CORRELATION:SEED`` over ``--seeds`` seeds from ``--first-seed``.
+The obstacles are climbed with room for the legs to rise: ``--foot-radius 0.35``, the walk's default.
 """
 
 from __future__ import annotations
@@ -61,6 +63,7 @@ def walk(params: dict[str, Any]) -> dict[str, Any]:
         "slipped": m.slipped,
         "progress": m.distance_m / commanded,
         "cost_of_transport": m.cost_of_transport,
+        "lowest_foot_m": float(np.min(result.recording.foot_pos[-1, :, 2])),
         "reflexes": result.reflexes(),
         "wall_s": time.perf_counter() - started,
     }
@@ -103,7 +106,8 @@ def summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
 
 def scenarios(args: argparse.Namespace) -> list[tuple[str, dict[str, Any]]]:
     """(group label, walk parameters) of every walk the command asks for."""
-    base: dict[str, Any] = {"gait": args.gait, "speed": args.speed, "cycles": args.cycles, "foot_radius": 0.3}
+    base: dict[str, Any] = {"gait": args.gait, "speed": args.speed, "cycles": args.cycles}
+    base["foot_radius"] = args.foot_radius
     if args.servo:
         base["servo"] = args.servo
     if args.rate is not None:
@@ -175,6 +179,7 @@ def main() -> None:
     parser.add_argument("--gait", default="wave")
     parser.add_argument("--speed", type=float, default=0.01, help="m/s (default 0.01)")
     parser.add_argument("--cycles", type=int, default=5, help="gait cycles measured (default 5)")
+    parser.add_argument("--foot-radius", type=float, default=0.3, help="m, the home foot circle (default 0.3)")
     parser.add_argument("--rate", type=float, help="Hz, the control rate of both controllers (default: the walk's, 20)")
     parser.add_argument("--controllers", default="fixed,reactive", help="comma-separated (default fixed,reactive)")
     parser.add_argument("--servo", help="the servo law (default: the walk's, coppeliasim)")
@@ -210,7 +215,11 @@ def main() -> None:
                 if "error" in row:
                     print(f"    error: {row['error']}")
                 else:
-                    print(f"    progress {row['progress']:.2f}, fell {row['fell']}, slipped {row['slipped']}")
+                    line = f"    progress {row['progress']:.2f}, fell {row['fell']}, slipped {row['slipped']}"
+                    if args.kind in ("curb", "stairs"):
+                        climbed = not row["fell"] and row["lowest_foot_m"] >= 0.9 * args.step
+                        line += f", lowest foot {row['lowest_foot_m'] * 1000:.0f} mm, climbed {climbed}"
+                    print(line)
         if s["reflexes_per_walk"]:
             print("    reflexes a walk: " + ", ".join(f"{k[7:]} {v:.1f}" for k, v in s["reflexes_per_walk"].items()))
     print(f"{len(rows)} walks in {time.perf_counter() - started:.0f} s")

@@ -18,6 +18,7 @@ from hexgait.controllers.reflexes import PIECES, disabled_text, parse_disabled
 from hexgait.controllers.registry import make_controller
 from hexgait.errors import HexgaitError
 from hexgait.gait import GaitParameters, named_pattern, stability_margin
+from hexgait.kinematics import body_to_leg, inverse_kinematics
 from hexgait.kinematics.frames import body_vectors_to_leg
 from hexgait.kinematics.statics import gravity_in_legs, gravity_torques, point_jacobians
 
@@ -220,6 +221,74 @@ def test_the_contact_that_fired_a_retry_is_not_taken_for_a_second_obstacle(robot
     assert controller.events()["elevator"] == 1
     apex = max(c.feet_body[RR, 2] for c in commands[: 2 * gait.transfer_ticks])
     assert wall_top < apex < wall_top + 2 * controller.parameters.elevator_lift  # one lift higher, not two
+
+
+def _drive_in(controller, ticks, world):
+    """Step ``controller`` for ``ticks`` ticks in a scripted world: ``world(leg, target)`` gives where a foot sent to
+    ``target`` (body frame, m) is, the force (3,) N that holds it there (body frame) and whether its touch sensor
+    reads :data:`LOAD`. The servos hold the foot there and the joint torques balance that force. Returns the
+    commands."""
+    geometry, masses, solution = controller.geometry, controller.masses, controller.gait.solution
+    gravity = gravity_in_legs(None, geometry)
+    command = controller.stance()
+    commands = []
+    for tick in range(ticks):
+        q, force, touch = command.q.copy(), np.zeros((6, 3)), np.zeros(6)
+        for leg in range(6):
+            foot, force[leg], touched = world(leg, command.feet_body[leg])
+            q[leg] = inverse_kinematics(body_to_leg(foot, geometry, np.array(leg)), geometry, leg, solution)
+            touch[leg] = LOAD if touched else 0.0
+        jacobian = point_jacobians(q, geometry)[:, 4]
+        force_leg = body_vectors_to_leg(force, geometry)
+        tau = -(np.einsum("lij,li->lj", jacobian, force_leg) + gravity_torques(q, gravity, geometry, masses))
+        zeros = np.zeros((6, 4))
+        observation = Observation(tick, tick / controller.rate, q, zeros, tau, touch, np.array([1.0, 0, 0, 0]))
+        command = controller.step(observation)
+        commands.append(command)
+    return commands
+
+
+def _riser(leg_on_it, edge, top, floor, push):
+    """A world for :func:`_drive_in`: the flat floor, and for one leg a riser from ``edge`` (body x, m) on, ``top``
+    high. A foot that comes at it from the floor is stopped by its face, which pushes the foot back by ``push`` on
+    its side (the touch sensor reads nothing); one that has been above the top stands on it."""
+    above = [False]
+
+    def world(leg, target):
+        if leg != leg_on_it:
+            return target, np.zeros(3), target[2] <= floor
+        above[0] = above[0] or target[2] >= top
+        if target[0] < edge:
+            return target, np.zeros(3), target[2] <= floor
+        if above[0]:
+            return np.array([target[0], target[1], max(target[2], top)]), np.zeros(3), target[2] <= top
+        return np.array([edge, target[1], target[2]]), push, False
+
+    return world
+
+
+@pytest.mark.parametrize("rough", [False, True])
+def test_a_swing_foot_pushed_back_by_a_risers_face_steps_onto_it_on_even_ground(robot, rough):
+    """The riser's face meets the foot's side: the touch sensor reads nothing, the joint torques read the face
+    pushing the foot back (three times the weight per leg) while it holds the foot. On even ground that fires one
+    retry, however long the push lasts while the foot rises along the face, and the foot steps onto the riser; on
+    rough ground it is left to the touch-down (the arcs there already clear the roughness and aim below the
+    ground)."""
+    gait = GaitParameters()
+    controller = ReactiveGait(robot, gait, ISOLATED)
+    controller.roughness = controller.parameters.rough if rough else 0.0
+    home, touchdown = controller.generator.home[RR], controller.generator.touchdown[RR]
+    edge, top = (home[0] + touchdown[0]) / 2.0, -gait.body_height + 0.04  # above the 25 mm apex
+    push = np.array([-3.0 * robot.mass * 9.81 / 6.0, 0.0, 0.0])
+    commands = _drive_in(controller, 2 * gait.transfer_ticks, _riser(RR, edge, top, -gait.body_height, push))
+    if rough:
+        assert controller.events()["elevator"] == 0
+        return
+    assert controller.events()["elevator"] == 1
+    support = np.array([c.contact[RR] for c in commands])
+    landed = int(np.argmax(support[1:])) + 1  # where the transfer that began at tick 0 ends
+    foot = commands[landed].feet_body[RR]
+    assert foot[0] > edge and foot[2] == pytest.approx(top, abs=2e-3)  # on the riser
 
 
 def test_a_lift_off_waits_while_the_support_left_would_not_hold_the_body(robot):

@@ -19,7 +19,7 @@ from pathlib import Path
 
 _PACKAGE = Path(__file__).parent
 _SOURCE_SUFFIXES = (".py", ".toml")
-_NUMERICAL_LIBRARIES = ("mujoco", "numpy")
+_NUMERICAL_LIBRARIES = {"mujoco": "MuJoCo", "numpy": "NumPy"}  # distribution: its name in words
 
 
 @lru_cache(maxsize=1)
@@ -33,10 +33,8 @@ def source_fingerprint() -> str:
         digest.update(path.read_bytes())
         digest.update(b"\0")
     for library in _NUMERICAL_LIBRARIES:
-        try:
-            digest.update(f"{library}=={version(library)}\0".encode())
-        except PackageNotFoundError:
-            digest.update(f"{library} missing\0".encode())
+        installed = _library_version(library)
+        digest.update((f"{library} missing\0" if installed is None else f"{library}=={installed}\0").encode())
     digest.update(f"numpy SIMD {' '.join(numpy_simd())}\0".encode())
     return digest.hexdigest()[:16]
 
@@ -51,10 +49,13 @@ def numpy_simd() -> list[str]:
 
 def platform_text() -> str:
     """The numerical libraries and NumPy's vector paths, in words: what a reader needs to get the same bits."""
-    versions = []
-    for library, name in zip(_NUMERICAL_LIBRARIES, ("MuJoCo", "NumPy"), strict=True):
-        try:
-            versions.append(f"{name} {version(library)}")
-        except PackageNotFoundError:
-            versions.append(f"{name} missing")
+    versions = [f"{name} {_library_version(library) or 'missing'}" for library, name in _NUMERICAL_LIBRARIES.items()]
     return f"{', '.join(versions)} with SIMD {', '.join(numpy_simd()) or 'baseline only'}"
+
+
+def _library_version(library: str) -> str | None:
+    """The installed version of a distribution; None where it is not installed."""
+    try:
+        return version(library)
+    except PackageNotFoundError:
+        return None

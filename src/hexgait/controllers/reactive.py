@@ -10,7 +10,8 @@ can each be switched off (:data:`~hexgait.controllers.reflexes.PIECES`):
   (or as far as the leg reaches); meanwhile no other leg lifts off. At the first tick, so does every stance foot
   that does not feel the ground (the robot was set down with it over a hole);
 - ``elevator``: a foot that hits something in the first half of its transfer (a contact, or lagging behind its
-  target) tries again from where it was stopped, on a higher arc;
+  target) or, on even ground, that the joint torques say is pushed back along it (a riser: the foot's touch sensor
+  does not see a contact on its side) tries again from where it was stopped, on a higher arc;
 - ``posture``: the body is held at its height above the plane fitted through the stance feet, raised by the
   ground's roughness (how far the last touch-downs were from the ground expected there; until they have measured
   it, a start value where the robot was set down with a foot off the ground), and parallel to that plane; transfer
@@ -94,6 +95,9 @@ class ReactiveParameters:
     elevator_lift          m       0.03     how much higher each retry of the elevator reflex goes
     elevator_retries       —       3        retries of one transfer
     obstacle_lag           m       0.03     a transfer foot this far behind its target has hit something
+    obstacle_share         —       2.0      on even ground (roughness under ``rough``), a transfer foot off the
+                                            ground pushed back along its transfer by this share of weight / 6
+                                            (estimated from the joint torques) has hit something
     posture_time           s       0.5      time constant of the body's height and attitude correction
     roughness_footholds    —       6        touch-downs the roughness is estimated over
     start_roughness        m       0.05     the roughness taken where the robot was set down with a foot not
@@ -132,6 +136,7 @@ class ReactiveParameters:
     elevator_lift: float = 0.03
     elevator_retries: int = 3
     obstacle_lag: float = 0.03
+    obstacle_share: float = 2.0
     posture_time: float = 0.5
     roughness_footholds: int = 6
     start_roughness: float = 0.05
@@ -201,6 +206,7 @@ class ReactiveGait(Controller):
         p = self.parameters
         self.detector = ContactDetector(p.touchdown_share * leg_weight, p.liftoff_share * leg_weight)
         self.deadband = p.load_deadband * leg_weight
+        self.obstacle_force = p.obstacle_share * leg_weight
         # the feet a lift-off must leave loaded: all but one of the schedule's supporting legs, three at least
         self.min_loaded = max(3, round(6 * gait.pattern.duty_factor) - 1)
         self.reset()
@@ -308,11 +314,27 @@ class ReactiveGait(Controller):
                 self.counts["early_touchdown"] += 1
                 self._touch_down(leg, senses.feet_body[leg])
             return
-        if not self.on("elevator") or transfer.retries >= self.parameters.elevator_retries or fraction >= 0.5:
+        p = self.parameters
+        if not self.on("elevator") or transfer.retries >= p.elevator_retries:
             return
-        lagging = fraction >= _CLEAR and self._lag(leg, transfer, senses) > self.parameters.obstacle_lag
-        if (transfer.lifted and contact) or lagging:
+        hit = transfer.lifted and contact and fraction < 0.5
+        lagging = _CLEAR <= fraction < 0.5 and self._lag(leg, transfer, senses) > p.obstacle_lag
+        # a retry rises along what stopped it over its first half: a push there is the same obstacle
+        riser = (
+            transfer.lifted and not contact and self.roughness < p.rough and (not transfer.retries or fraction >= 0.5)
+        )
+        if hit or lagging or (riser and self._pushed_back(leg, transfer, senses)):
             self._elevate(leg, transfer, senses)
+
+    def _pushed_back(self, leg: int, transfer: _Transfer, senses: _Senses) -> bool:
+        """Whether the force on the foot, estimated from the joint torques, pushes it back along its transfer's
+        horizontal direction by more than ``obstacle_share`` of weight / 6: a riser in its way. The foot's touch
+        sensor, whose zone is its underside, reads nothing there; the face pushes the ankle or the foot's side."""
+        direction = senses.tilt @ np.append(transfer.arc.touchdown[:2] - transfer.arc.liftoff[:2], 0.0)
+        length = math.hypot(direction[0], direction[1])
+        if length < 1e-6:
+            return False
+        return -float(senses.force[leg, :2] @ direction[:2]) / length > self.obstacle_force
 
     def _lag(self, leg: int, transfer: _Transfer, senses: _Senses) -> float:
         """How far the foot is behind the target it was sent, along the transfer's horizontal direction, m."""
