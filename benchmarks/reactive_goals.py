@@ -57,16 +57,27 @@ def walk(params: dict[str, Any]) -> dict[str, Any]:
         return {"params": params, "error": str(exc), "wall_s": time.perf_counter() - started}
     m = result.metrics
     commanded = math.hypot(*result.settings.gait.velocity) * m.measured_time_s
+    lowest_foot = float(np.min(result.recording.foot_pos[-1, :, 2]))
     return {
         "params": params,
         "fell": m.fell,
         "slipped": m.slipped,
         "progress": m.distance_m / commanded,
         "cost_of_transport": m.cost_of_transport,
-        "lowest_foot_m": float(np.min(result.recording.foot_pos[-1, :, 2])),
+        "lowest_foot_m": lowest_foot,
+        "climbed": climbed(params, m.fell, lowest_foot),
         "reflexes": result.reflexes(),
         "wall_s": time.perf_counter() - started,
     }
+
+
+def climbed(params: dict[str, Any], fell: bool, lowest_foot: float) -> bool | None:
+    """Whether a walk on a curb or stairs did not fall and ended with every foot at least 90 % of a step up; None
+    on other terrains."""
+    kind, _, rest = str(params.get("terrain", "")).partition(":")
+    if kind not in ("curb", "stairs"):
+        return None
+    return not fell and lowest_foot >= 0.9 * float(rest.split(":")[0])
 
 
 def passed(row: dict[str, Any]) -> bool:
@@ -99,6 +110,7 @@ def summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "progress_high": p_high,
         "good_progress": sum(not r["fell"] and r["progress"] >= GOOD_PROGRESS for r in walked) / len(rows),
         "cost_of_transport": float(np.mean(costs)) if costs else None,
+        "climbed": None if all(r.get("climbed") is None for r in rows) else sum(bool(r.get("climbed")) for r in rows),
         "reflexes_per_walk": reflexes,
         "wall_s_per_walk": float(np.mean([r["wall_s"] for r in rows])),
     }
@@ -106,8 +118,12 @@ def summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
 
 def scenarios(args: argparse.Namespace) -> list[tuple[str, dict[str, Any]]]:
     """(group label, walk parameters) of every walk the command asks for."""
-    base: dict[str, Any] = {"gait": args.gait, "speed": args.speed, "cycles": args.cycles}
-    base["foot_radius"] = args.foot_radius
+    base: dict[str, Any] = {
+        "gait": args.gait,
+        "speed": args.speed,
+        "cycles": args.cycles,
+        "foot_radius": args.foot_radius,
+    }
     if args.servo:
         base["servo"] = args.servo
     if args.rate is not None:
@@ -209,6 +225,7 @@ def main() -> None:
             f"{s['pass_high']:.0%}], progress {s['progress_mean']:.2f} [{s['progress_low']:.2f}, "
             f"{s['progress_high']:.2f}], fell {s['fell']}, progress >= {GOOD_PROGRESS:g} {s['good_progress']:.0%}, "
             f"CoT {cot}, {s['wall_s_per_walk']:.1f} s a walk"
+            + ("" if s["climbed"] is None else f", climbed {s['climbed']}/{s['walks']}")
         )
         if args.kind != "rough":
             for row in groups[label]:
@@ -216,9 +233,10 @@ def main() -> None:
                     print(f"    error: {row['error']}")
                 else:
                     line = f"    progress {row['progress']:.2f}, fell {row['fell']}, slipped {row['slipped']}"
-                    if args.kind in ("curb", "stairs"):
-                        climbed = not row["fell"] and row["lowest_foot_m"] >= 0.9 * args.step
-                        line += f", lowest foot {row['lowest_foot_m'] * 1000:.0f} mm, climbed {climbed}"
+                    if row["climbed"] is not None:
+                        heading = row["params"].get("heading_deg", 0.0)
+                        line += f", lowest foot {row['lowest_foot_m'] * 1000:.0f} mm, climbed {row['climbed']}"
+                        line += f" (heading {heading:g}°)"
                     print(line)
         if s["reflexes_per_walk"]:
             print("    reflexes a walk: " + ", ".join(f"{k[7:]} {v:.1f}" for k, v in s["reflexes_per_walk"].items()))

@@ -20,7 +20,7 @@ from hexgait.errors import HexgaitError
 from hexgait.gait import GaitParameters, named_pattern, stability_margin
 from hexgait.kinematics import body_to_leg, inverse_kinematics
 from hexgait.kinematics.frames import body_vectors_to_leg
-from hexgait.kinematics.statics import gravity_in_legs, gravity_torques, point_jacobians
+from hexgait.kinematics.statics import GRAVITY, gravity_in_legs, gravity_torques, point_jacobians
 
 RR = 5  # the rear right leg: the wave gait's first transfer, from tick 0 to 20
 LOAD = 10.0  # N on a foot on the ground
@@ -252,36 +252,37 @@ def _riser(leg_on_it, edge, top, floor, push):
     """A world for :func:`_drive_in`: the flat floor, and for one leg a riser from ``edge`` (body x, m) on, ``top``
     high. A foot that comes at it from the floor is stopped by its face, which pushes the foot back by ``push`` on
     its side (the touch sensor reads nothing); one that has been above the top stands on it."""
-    above = [False]
+    above = False
 
     def world(leg, target):
+        nonlocal above
         if leg != leg_on_it:
             return target, np.zeros(3), target[2] <= floor
-        above[0] = above[0] or target[2] >= top
+        above = above or target[2] >= top
         if target[0] < edge:
             return target, np.zeros(3), target[2] <= floor
-        if above[0]:
+        if above:
             return np.array([target[0], target[1], max(target[2], top)]), np.zeros(3), target[2] <= top
         return np.array([edge, target[1], target[2]]), push, False
 
     return world
 
 
-@pytest.mark.parametrize("rough", [False, True])
-def test_a_swing_foot_pushed_back_by_a_risers_face_steps_onto_it_on_even_ground(robot, rough):
+@pytest.mark.parametrize(("push_share", "rough"), [(3.0, False), (1.5, False), (3.0, True)])
+def test_a_swing_foot_pushed_back_by_a_risers_face_steps_onto_it_on_even_ground(robot, push_share, rough):
     """The riser's face meets the foot's side: the touch sensor reads nothing, the joint torques read the face
-    pushing the foot back (three times the weight per leg) while it holds the foot. On even ground that fires one
-    retry, however long the push lasts while the foot rises along the face, and the foot steps onto the riser; on
-    rough ground it is left to the touch-down (the arcs there already clear the roughness and aim below the
-    ground)."""
+    pushing the foot back while it holds the foot. On even ground a push of three times the weight per leg fires one
+    retry, however long the push lasts while the foot rises along the face, and the foot steps onto the riser. A push
+    under the threshold (twice that weight) fires none; nor does one on rough ground, where it is left to the
+    touch-down (the arcs there already clear the roughness and aim below the ground)."""
     gait = GaitParameters()
     controller = ReactiveGait(robot, gait, ISOLATED)
     controller.roughness = controller.parameters.rough if rough else 0.0
     home, touchdown = controller.generator.home[RR], controller.generator.touchdown[RR]
     edge, top = (home[0] + touchdown[0]) / 2.0, -gait.body_height + 0.04  # above the 25 mm apex
-    push = np.array([-3.0 * robot.mass * 9.81 / 6.0, 0.0, 0.0])
+    push = np.array([-push_share * robot.mass * GRAVITY / 6.0, 0.0, 0.0])
     commands = _drive_in(controller, 2 * gait.transfer_ticks, _riser(RR, edge, top, -gait.body_height, push))
-    if rough:
+    if rough or push_share < controller.parameters.obstacle_share:
         assert controller.events()["elevator"] == 0
         return
     assert controller.events()["elevator"] == 1
