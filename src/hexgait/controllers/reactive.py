@@ -158,14 +158,21 @@ class ReactiveParameters:
 
 @dataclass
 class _Transfer:
-    """A transfer under way: its arc, the ticks since it began and the ticks it lasts, the retries of the elevator
-    reflex, and whether the foot has left the ground yet."""
+    """A transfer under way: its arc, the ticks since it began and the ticks it lasts, its horizontal direction from
+    lift-off to touch-down (body frame; kept through the elevator's retries, whose arcs may start next to the
+    touch-down point), the retries of the elevator reflex, and whether the foot has left the ground yet."""
 
     arc: TransferArc
     elapsed: int
     duration: int
+    direction: np.ndarray
     retries: int = 0
     lifted: bool = False
+
+    @classmethod
+    def begin(cls, arc: TransferArc, duration: int) -> _Transfer:
+        """A transfer along ``arc`` that lasts ``duration`` ticks."""
+        return cls(arc, 0, duration, arc.touchdown[:2] - arc.liftoff[:2])
 
 
 @dataclass(frozen=True, eq=False)
@@ -230,7 +237,7 @@ class ReactiveGait(Controller):
         for leg in map(int, np.flatnonzero(self.phase < g.transfer_ticks)):
             remaining = int(g.transfer_ticks - self.phase[leg])
             self.mode[leg] = TRANSFER
-            self.transfers[leg] = _Transfer(self._arc(self.feet[leg], leg, g.step_height), 0, remaining)
+            self.transfers[leg] = _Transfer.begin(self._arc(self.feet[leg], leg, g.step_height), remaining)
         self.searched = np.zeros(6, dtype=int)  # ticks each searching foot has searched
         self.floor = np.full(6, -np.inf)  # how low each searching foot may go, body frame, m
         self.delay = 0  # ticks the lift-off due now has waited
@@ -330,7 +337,7 @@ class ReactiveGait(Controller):
         """Whether the force on the foot, estimated from the joint torques, pushes it back along its transfer's
         horizontal direction by more than ``obstacle_share`` of weight / 6: a riser in its way. The foot's touch
         sensor, whose zone is its underside, reads nothing there; the face pushes the ankle or the foot's side."""
-        direction = senses.tilt @ np.append(transfer.arc.touchdown[:2] - transfer.arc.liftoff[:2], 0.0)
+        direction = senses.tilt @ np.append(transfer.direction, 0.0)
         length = math.hypot(direction[0], direction[1])
         if length < 1e-6:
             return False
@@ -616,7 +623,7 @@ class ReactiveGait(Controller):
         clearance = self.gait.step_height + (self.roughness if self.on("posture") else 0.0)
         self.mode[leg] = TRANSFER
         arc = self._arc(self.feet[leg], leg, clearance)
-        self.transfers[leg] = _Transfer(arc, 0, self.gait.transfer_ticks)
+        self.transfers[leg] = _Transfer.begin(arc, self.gait.transfer_ticks)
 
     def _arc(self, liftoff: np.ndarray, leg: int, clearance: float) -> TransferArc:
         """The transfer arc from ``liftoff`` to the leg's touch-down point: on the nominal ground or, with posture
