@@ -223,13 +223,22 @@ def test_the_contact_that_fired_a_retry_is_not_taken_for_a_second_obstacle(robot
     assert wall_top < apex < wall_top + 2 * controller.parameters.elevator_lift  # one lift higher, not two
 
 
+def _balancing_torques(controller, q, force_body):
+    """The joint torques (6, 4) N·m of legs at ``q`` whose feet bear ``force_body`` (6, 3) N, body frame, and their
+    own weight, the body level: what :func:`~hexgait.kinematics.statics.estimated_foot_forces` reads back."""
+    geometry, masses = controller.geometry, controller.masses
+    foot = point_jacobians(q, geometry)[:, 4]
+    force_leg = body_vectors_to_leg(force_body, geometry)
+    gravity = gravity_in_legs(None, geometry)
+    return -(np.einsum("lij,li->lj", foot, force_leg) + gravity_torques(q, gravity, geometry, masses))
+
+
 def _drive_in(controller, ticks, world):
     """Step ``controller`` for ``ticks`` ticks in a scripted world: ``world(leg, target)`` gives where a foot sent to
     ``target`` (body frame, m) is, the force (3,) N that holds it there (body frame) and whether its touch sensor
     reads :data:`LOAD`. The servos hold the foot there and the joint torques balance that force. Returns the
     commands."""
-    geometry, masses, solution = controller.geometry, controller.masses, controller.gait.solution
-    gravity = gravity_in_legs(None, geometry)
+    geometry, solution = controller.geometry, controller.gait.solution
     command = controller.stance()
     commands = []
     for tick in range(ticks):
@@ -238,9 +247,7 @@ def _drive_in(controller, ticks, world):
             foot, force[leg], touched = world(leg, command.feet_body[leg])
             q[leg] = inverse_kinematics(body_to_leg(foot, geometry, np.array(leg)), geometry, leg, solution)
             touch[leg] = LOAD if touched else 0.0
-        jacobian = point_jacobians(q, geometry)[:, 4]
-        force_leg = body_vectors_to_leg(force, geometry)
-        tau = -(np.einsum("lij,li->lj", jacobian, force_leg) + gravity_torques(q, gravity, geometry, masses))
+        tau = _balancing_torques(controller, q, force)
         zeros = np.zeros((6, 4))
         observation = Observation(tick, tick / controller.rate, q, zeros, tau, touch, np.array([1.0, 0, 0, 0]))
         command = controller.step(observation)
@@ -387,12 +394,8 @@ def test_stance_targets_never_run_away_from_feet_that_cannot_follow_them(robot):
 def _feet_after_one_tick(controller, force_body):
     """The foot targets after one tick of ``controller`` standing, whose feet feel ``force_body`` (6, 3) N, body
     frame, through the joint torques that balance it (level body)."""
-    geometry, masses = controller.geometry, controller.masses
     q = controller.stance().q
-    force_leg = body_vectors_to_leg(force_body, geometry)
-    gravity = gravity_in_legs(None, geometry)
-    foot = point_jacobians(q, geometry)[:, 4]
-    tau = -(np.einsum("lij,li->lj", foot, force_leg) + gravity_torques(q, gravity, geometry, masses))
+    tau = _balancing_torques(controller, q, force_body)
     zeros = np.zeros((6, 4))
     controller.step(Observation(0, 0.0, q, zeros, tau, force_body[:, 2], np.array([1.0, 0, 0, 0])))
     return controller.feet.copy()
