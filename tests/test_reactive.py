@@ -27,15 +27,17 @@ LOAD = 10.0  # N on a foot on the ground
 ISOLATED = frozenset({"posture", "load_sharing"})  # scripted feet carry no torques: leave those two out
 
 
-def drive(controller, ticks, ground, watch=None):
+def drive(controller, ticks, ground, watch=None, loads=LOAD):
     """Step ``controller`` for ``ticks`` ticks on a scripted ground; ``ground(leg, foot)`` is the ground's height
-    under a foot target (body frame, m); ``watch(controller)`` is called after each step. Returns the commands."""
+    under a foot target (body frame, m); ``watch(controller)`` is called after each step; a foot on the ground
+    carries ``loads`` N (one value, or one per leg). Returns the commands."""
     command = controller.stance()
     q = command.q
     feet = command.feet_body
+    loads = np.broadcast_to(loads, (6,))
     commands = []
     for tick in range(ticks):
-        force = np.array([LOAD if feet[leg, 2] <= ground(leg, feet[leg]) + 1e-9 else 0.0 for leg in range(6)])
+        force = np.array([loads[leg] if feet[leg, 2] <= ground(leg, feet[leg]) + 1e-9 else 0.0 for leg in range(6)])
         zeros = np.zeros((6, 4))
         observation = Observation(tick, tick / controller.rate, q, zeros, zeros, force, np.array([1.0, 0, 0, 0]))
         command = controller.step(observation)
@@ -167,6 +169,37 @@ def test_a_robot_set_down_with_a_foot_off_the_ground_rises_as_on_rough_ground(ro
     roughness, rise = rises["uneven"]
     assert roughness == pytest.approx(p.start_roughness, abs=1e-12)
     assert rise > 0.001  # the stance targets go down by millimetres: the body goes up
+
+
+UNEVEN_LOADS = LOAD * np.array([2.5, 0.5, 0.5, 2.5, 0.5, 0.5])  # every foot touching, two carrying most
+
+
+@pytest.mark.parametrize(
+    ("case", "off", "loads"), [("foot off", {0}, LOAD), ("uneven loads", set(), UNEVEN_LOADS), ("even", set(), LOAD)]
+)
+def test_a_robot_set_down_on_uneven_ground_stands_up_before_its_first_lift_off(robot, case, off, loads):
+    gait = GaitParameters()
+    p = ReactiveParameters()
+    ground = flat_but(off, -gait.body_height - 0.02, gait.body_height)  # LF 20 mm above the ground, or none
+    controller = ReactiveGait(robot, gait, frozenset({"load_sharing"}))
+    phases, modes, record = phases_and_modes()
+    roughness = []
+    watch = lambda c: (record(c), roughness.append(c.roughness))  # noqa: E731
+    commands = drive(controller, 40, ground, watch, loads)
+    if case == "even":
+        assert modes[0][RR] == TRANSFER and controller.roughness == 0.0  # the fixed gait's first lift-off
+        return
+    lifted = next(k for k, m in enumerate(modes) if m[RR] == TRANSFER)
+    assert lifted > 5 and all(m[RR] == SUPPORT for m in modes[:lifted])  # RR lifts off at tick 0 in the fixed gait
+    assert all(np.array_equal(phase, phases[0]) for phase in phases[:lifted])  # the schedule held
+    lr = 2  # on the ground all along: the body walked on meanwhile, as while a lift-off waits
+    step = np.diff([c.feet_body[lr, 0] for c in commands[:lifted]])
+    np.testing.assert_allclose(step, -gait.velocity[0] / gait.rate, atol=1e-4)
+    seen = commands[lifted - 1].feet_body  # the targets the controller saw (perfect servos) when it let RR go
+    height = plane_distance(fit_plane(seen))
+    assert height == pytest.approx(gait.body_height + roughness[lifted - 1], abs=p.stand_tolerance)
+    assert height > gait.body_height + 0.6 * p.start_roughness  # it rose before it walked
+    assert not any(np.array_equal(phase, phases[0]) for phase in phases[lifted + 1 :])  # then it walks
 
 
 def test_with_searching_off_a_stance_foot_over_a_hole_stays_where_it_was_set_down(robot):

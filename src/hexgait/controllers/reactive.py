@@ -100,8 +100,14 @@ class ReactiveParameters:
                                             (estimated from the joint torques) has hit something
     posture_time           s       0.5      time constant of the body's height and attitude correction
     roughness_footholds    —       6        touch-downs the roughness is estimated over
-    start_roughness        m       0.05     the roughness taken where the robot was set down with a foot not
-                                            touching the ground, until touch-downs replace it
+    start_roughness        m       0.05     the roughness taken where the robot was set down on uneven ground,
+                                            until touch-downs replace it
+    uneven_share           —       0.25     set down with every foot touching, loads whose RMS difference from
+                                            the balanced shares exceeds this share of weight / 6 stand on uneven
+                                            ground (on even ground, slopes too, they differ by under 0.04)
+    stand_tolerance        m       0.01     a robot set down on uneven ground stands up, the schedule held, until
+                                            its body is this near its height above the stance feet's plane
+    max_stand              s       2.0      the longest it stands up
     raise_gain             —       1.0      the body is raised by this many times the roughness
     max_raise              m       0.10     the most the body is raised above its height on rough ground
     min_margin             m       0.01     the static margin a lift-off must leave
@@ -140,6 +146,9 @@ class ReactiveParameters:
     posture_time: float = 0.5
     roughness_footholds: int = 6
     start_roughness: float = 0.05
+    uneven_share: float = 0.25
+    stand_tolerance: float = 0.01
+    max_stand: float = 2.0
     raise_gain: float = 1.0
     max_raise: float = 0.1
     min_margin: float = 0.01
@@ -214,6 +223,7 @@ class ReactiveGait(Controller):
         self.detector = ContactDetector(p.touchdown_share * leg_weight, p.liftoff_share * leg_weight)
         self.deadband = p.load_deadband * leg_weight
         self.obstacle_force = p.obstacle_share * leg_weight
+        self.uneven_load = p.uneven_share * leg_weight
         # the feet a lift-off must leave loaded: all but one of the schedule's supporting legs, three at least
         self.min_loaded = max(3, round(6 * gait.pattern.duty_factor) - 1)
         self.reset()
@@ -245,6 +255,8 @@ class ReactiveGait(Controller):
         self.counts = dict.fromkeys(EVENTS, 0)
         self.detector.reset()
         self.seated = False  # whether the first tick has looked at the ground the robot was set down on
+        self.standing = 0  # ticks the robot has stood up for, set down on uneven ground; 0 once it walks
+        self.held: dict[int, int] = {}  # the transfers due at the start that wait for it, and their ticks
 
     def events(self) -> dict[str, int]:
         return dict(self.counts)
@@ -252,7 +264,7 @@ class ReactiveGait(Controller):
     def step(self, observation: Observation) -> Command:
         senses = self._sense(observation)
         if not self.seated:
-            self._set_down()
+            self._set_down(senses)
         self._react(senses)
         if self.on("posture"):
             self._hold_posture(senses)
@@ -278,25 +290,42 @@ class ReactiveGait(Controller):
         com = tilt @ center_of_mass(observation.q, self.geometry, self.masses)
         return _Senses(tilt, feet_body @ tilt.T, feet_body, force, normal, made, broken, com)
 
-    def _set_down(self) -> None:
-        """The first tick. A robot set down with a foot not touching the ground stands on uneven ground whose
+    def _set_down(self, senses: _Senses) -> None:
+        """The first tick. A robot set down on uneven ground (a foot not touching it, or loads far from the shares
+        that balance the body: stiff legs on an even stance load their feet evenly) stands on ground whose
         roughness no touch-down has measured yet, and nothing senses the ground under its belly: the roughness is
         taken as ``start_roughness`` (the body rises by it) until the next touch-downs replace that value. With
-        searching on, every stance foot that does not feel the ground searches for it, as a transfer's foot does
-        (a walk started on the feet that happen to touch rocks sags onto its belly); the schedule holds until they
-        find it."""
+        posture on, it stands up before it walks: the transfers due at the start wait on the ground, the phases
+        held, until the body is at its height (:meth:`_stand_up`); a tripod otherwise lifts half its legs at the
+        first tick and sags onto its belly. With searching on, every stance foot that does not feel the ground
+        searches for it, as a transfer's foot does (a walk started on the feet that happen to touch rocks sags
+        onto its belly); the schedule holds until they find it."""
         self.seated = True
         contact = self.detector.contact
-        if not contact.all():
+        if not contact.all() or self._loads_uneven(senses):
             p = self.parameters
             spread = (p.start_roughness + p.touch_tolerance) / 2.0  # the RMS that gives start_roughness
             self.surprises.extend(spread * (-1.0) ** k for k in range(p.roughness_footholds))
             self.roughness = self._measured_roughness()
+            if self.on("posture"):
+                for leg in range(6):
+                    transfer = self.transfers[leg]
+                    if transfer is not None:
+                        self.held[leg] = transfer.duration
+                        self.mode[leg], self.transfers[leg] = SUPPORT, None
+                self.standing = 1
         if not self.on("searching"):
             return
         for leg in range(6):
             if self.mode[leg] == SUPPORT and not contact[leg]:
                 self._search(leg, searched=2)  # it has stood there: no ticks to wait for a contact to be sensed
+
+    def _loads_uneven(self, senses: _Senses) -> bool:
+        """Whether the feet's loads differ from the shares that balance the body by more than ``uneven_share`` of
+        weight / 6 (RMS)."""
+        normal = np.clip(senses.normal, 0.0, None)
+        share = _balanced_shares(senses.feet[:, :2] - senses.com[:2], float(normal.sum()))
+        return math.sqrt(float(np.mean(np.square(normal - share)))) > self.uneven_load
 
     # Reflexes.
 
@@ -505,6 +534,9 @@ class ReactiveGait(Controller):
     # The schedule.
 
     def _advance(self, senses: _Senses) -> None:
+        if self.standing:
+            self._stand_up(senses)
+            return
         g = self.gait
         due = [leg for leg in range(6) if (self.phase[leg] + 1) % g.ticks_per_cycle == 0]
         blocked = self.on("searching") and (
@@ -534,6 +566,30 @@ class ReactiveGait(Controller):
             self.feet[leg] = self.generator.support.step(self.feet[leg])
             if self.mode[leg] == SUPPORT and self.phase[leg] == 0 and not waiting:
                 self._lift_off(leg)
+
+    def _stand_up(self, senses: _Senses) -> None:
+        """A tick of standing up (:meth:`_set_down`): the phases hold but, as while a lift-off waits, the body walks
+        on (Eq. 15 on every foot on the ground, so that standing up costs no travel), and searching feet go down;
+        once none searches and the body is within ``stand_tolerance`` of its height above the stance feet's plane,
+        or after ``max_stand``, the transfers held start, each over the ticks it was due to last."""
+        self.standing += 1
+        for leg in range(6):
+            if self.mode[leg] == SEARCH:
+                self._lower(leg)
+            self.feet[leg] = self.generator.support.step(self.feet[leg])
+        p = self.parameters
+        plane = fit_plane(senses.feet[self._support()])
+        height = self.gait.body_height + min(p.max_raise, p.raise_gain * self.roughness)
+        risen = plane is not None and abs(height - plane_distance(plane)) < p.stand_tolerance
+        if not (risen and SEARCH not in self.mode) and self.standing <= p.max_stand * self.gait.rate:
+            return
+        self.standing = 0
+        clearance = self.gait.step_height + self.roughness
+        for leg, ticks in self.held.items():
+            if self.mode[leg] == SUPPORT:  # one still searching at the time limit goes on searching
+                self.mode[leg] = TRANSFER
+                self.transfers[leg] = _Transfer.begin(self._arc(self.feet[leg], leg, clearance), ticks)
+        self.held = {}
 
     def _lift_off_waits(self, due: list[int], senses: _Senses) -> bool:
         """Whether a due lift-off must wait for the static margin (shifting the body meanwhile)."""
