@@ -102,9 +102,10 @@ class ReactiveParameters:
     roughness_footholds    —       6        touch-downs the roughness is estimated over
     start_roughness        m       0.05     the roughness taken where the robot was set down on uneven ground,
                                             until touch-downs replace it
-    uneven_share           —       0.25     set down with every foot touching, loads whose RMS difference from
+    uneven_share           —       0.5      set down with every foot touching, loads whose RMS difference from
                                             the balanced shares exceeds this share of weight / 6 stand on uneven
-                                            ground (on even ground, slopes too, they differ by under 0.04)
+                                            ground (0.04 at most on the floor and slopes, 0.3 on a flat height
+                                            map, 0.6–3.6 on the rough grids)
     stand_tolerance        m       0.01     a robot set down on uneven ground stands up, the schedule held, until
                                             its body is this near its height above the stance feet's plane
     max_stand              s       2.0      the longest it stands up
@@ -146,7 +147,7 @@ class ReactiveParameters:
     posture_time: float = 0.5
     roughness_footholds: int = 6
     start_roughness: float = 0.05
-    uneven_share: float = 0.25
+    uneven_share: float = 0.5
     stand_tolerance: float = 0.01
     max_stand: float = 2.0
     raise_gain: float = 1.0
