@@ -14,7 +14,7 @@ can each be switched off (:data:`~hexgait.controllers.reflexes.PIECES`):
   does not see a contact on its side) tries again from where it was stopped, on a higher arc;
 - ``posture``: the body is held at its height above the plane fitted through the stance feet, raised by the
   ground's roughness (how far the last touch-downs were from the ground expected there; until they have measured
-  it, a start value where the robot was set down with a foot off the ground), and parallel to that plane; transfer
+  it, a start value where the robot was set down on uneven ground), and parallel to that plane; transfer
   arcs clear the roughness too, aim that far below the expected ground and, on rough ground, are over their
   touch-down point before they end, coming straight down (at 20 Hz a foot that meets the ground early is otherwise
   dragged along it for the tick before its contact is sensed);
@@ -429,17 +429,23 @@ class ReactiveGait(Controller):
         """The legs in support with their feet on the ground."""
         return np.array([m == SUPPORT for m in self.mode]) & self.detector.contact
 
+    def _stance_plane(self, senses: _Senses) -> np.ndarray | None:
+        """The plane fitted through the stance feet on the ground (horizontal frame), None under three."""
+        return fit_plane(senses.feet[self._support()])
+
+    def _target_height(self) -> float:
+        """The body's height to hold above the stance feet's plane: the gait's, raised by the roughness."""
+        p = self.parameters
+        return self.gait.body_height + min(p.max_raise, p.raise_gain * self.roughness)
+
     def _hold_posture(self, senses: _Senses) -> None:
-        support = self._support()
-        plane = fit_plane(senses.feet[support])
+        plane = self._stance_plane(senses)
         if plane is None:
             return
-        p, rate = self.parameters, self.gait.rate
-        height = self.gait.body_height + min(p.max_raise, p.raise_gain * self.roughness)
-        gain = 1.0 - math.exp(-1.0 / (rate * p.posture_time))
+        gain = 1.0 - math.exp(-1.0 / (self.gait.rate * self.parameters.posture_time))
         body_roll, body_pitch = roll_pitch(senses.tilt)
         ground_roll, ground_pitch = plane_angles(plane)
-        rise = gain * (height - plane_distance(plane))
+        rise = gain * (self._target_height() - plane_distance(plane))
         self._move_body(rise, -gain * (body_roll - ground_roll), -gain * (body_pitch - ground_pitch))
 
     def _move_body(self, rise: float, roll: float, pitch: float) -> None:
@@ -579,17 +585,14 @@ class ReactiveGait(Controller):
                 self._lower(leg)
             self.feet[leg] = self.generator.support.step(self.feet[leg])
         p = self.parameters
-        plane = fit_plane(senses.feet[self._support()])
-        height = self.gait.body_height + min(p.max_raise, p.raise_gain * self.roughness)
-        risen = plane is not None and abs(height - plane_distance(plane)) < p.stand_tolerance
+        plane = self._stance_plane(senses)
+        risen = plane is not None and abs(self._target_height() - plane_distance(plane)) < p.stand_tolerance
         if not (risen and SEARCH not in self.mode) and self.standing <= p.max_stand * self.gait.rate:
             return
         self.standing = 0
-        clearance = self.gait.step_height + self.roughness
         for leg, ticks in self.held.items():
             if self.mode[leg] == SUPPORT:  # one still searching at the time limit goes on searching
-                self.mode[leg] = TRANSFER
-                self.transfers[leg] = _Transfer.begin(self._arc(self.feet[leg], leg, clearance), ticks)
+                self._lift_off(leg, ticks)
         self.held = {}
 
     def _lift_off_waits(self, due: list[int], senses: _Senses) -> bool:
@@ -675,12 +678,13 @@ class ReactiveGait(Controller):
         self.counts["search_depth_reached"] += 1
         self._touch_down(leg)
 
-    def _lift_off(self, leg: int) -> None:
-        """The leg leaves the ground: an arc from here (the PEP) to its touch-down point."""
+    def _lift_off(self, leg: int, ticks: int | None = None) -> None:
+        """The leg leaves the ground: an arc from here (the PEP) to its touch-down point, over ``ticks`` (the
+        transfer's, unless given)."""
         clearance = self.gait.step_height + (self.roughness if self.on("posture") else 0.0)
         self.mode[leg] = TRANSFER
         arc = self._arc(self.feet[leg], leg, clearance)
-        self.transfers[leg] = _Transfer.begin(arc, self.gait.transfer_ticks)
+        self.transfers[leg] = _Transfer.begin(arc, self.gait.transfer_ticks if ticks is None else ticks)
 
     def _arc(self, liftoff: np.ndarray, leg: int, clearance: float) -> TransferArc:
         """The transfer arc from ``liftoff`` to the leg's touch-down point: on the nominal ground or, with posture
