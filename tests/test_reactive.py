@@ -2,6 +2,7 @@
 scripted ground would report after the command before (a foot is loaded when its target is at or below the ground
 under it)."""
 
+import math
 from dataclasses import replace
 
 import numpy as np
@@ -25,12 +26,14 @@ from hexgait.kinematics.statics import GRAVITY, gravity_in_legs, gravity_torques
 RR = 5  # the rear right leg: the wave gait's first transfer, from tick 0 to 20
 LOAD = 10.0  # N on a foot on the ground
 ISOLATED = frozenset({"posture", "load_sharing"})  # scripted feet carry no torques: leave those two out
+LEVEL = np.array([1.0, 0.0, 0.0, 0.0])  # the IMU's orientation of a level body
 
 
-def drive(controller, ticks, ground, watch=None, loads=LOAD):
+def drive(controller, ticks, ground, watch=None, loads=LOAD, orientation=LEVEL):
     """Step ``controller`` for ``ticks`` ticks on a scripted ground; ``ground(leg, foot)`` is the ground's height
     under a foot target (body frame, m); ``watch(controller)`` is called after each step; a foot on the ground
-    carries ``loads`` N (one value, or one per leg). Returns the commands."""
+    carries ``loads`` N (one value, or one per leg); the IMU reads ``orientation`` (w, x, y, z). Returns the
+    commands."""
     command = controller.stance()
     q = command.q
     feet = command.feet_body
@@ -39,7 +42,7 @@ def drive(controller, ticks, ground, watch=None, loads=LOAD):
     for tick in range(ticks):
         force = np.array([loads[leg] if feet[leg, 2] <= ground(leg, feet[leg]) + 1e-9 else 0.0 for leg in range(6)])
         zeros = np.zeros((6, 4))
-        observation = Observation(tick, tick / controller.rate, q, zeros, zeros, force, np.array([1.0, 0, 0, 0]))
+        observation = Observation(tick, tick / controller.rate, q, zeros, zeros, force, orientation)
         command = controller.step(observation)
         commands.append(command)
         q, feet = command.q, command.feet_body
@@ -200,6 +203,32 @@ def test_a_robot_set_down_on_uneven_ground_stands_up_before_its_first_lift_off(r
     assert height == pytest.approx(gait.body_height + roughness[lifted - 1], abs=p.stand_tolerance)
     assert height > gait.body_height + 0.6 * p.start_roughness  # it rose before it walked
     assert not any(np.array_equal(phase, phases[0]) for phase in phases[lifted + 1 :])  # then it walks
+
+
+@pytest.mark.parametrize("slope_deg", [30.0, 40.0, 45.0])
+def test_on_a_slope_near_the_friction_limit_the_body_crouches_before_it_walks(robot, slope_deg):
+    """Beyond ``steep`` the body's height goes down toward ``steep_height`` (reached at ``steepest``), the schedule
+    held until it is there; on gentler slopes the walk is the fixed gait's from the first tick."""
+    gait = GaitParameters()
+    p = ReactiveParameters(uneven_share=100.0)  # scripted loads are even: the set-down's uneven-ground test aside
+    pitch = math.radians(slope_deg)
+    uphill = np.array([math.cos(pitch / 2.0), 0.0, -math.sin(pitch / 2.0), 0.0])  # the body parallel to the slope
+    controller = ReactiveGait(robot, gait, frozenset({"load_sharing"}), p)
+    phases, modes, watch = phases_and_modes()
+    on_the_slope = lambda leg, foot: math.inf  # noqa: E731  every foot stays on the ground as the body moves
+    commands = drive(controller, 60, on_the_slope, watch, orientation=uphill)
+    steepness = min(1.0, max(0.0, (pitch - p.steep) / (p.steepest - p.steep)))
+    if steepness == 0.0:
+        assert modes[0][RR] == TRANSFER  # the fixed gait's first lift-off
+        return
+    wanted = gait.body_height - steepness * (gait.body_height - p.steep_height)
+    lifted = next(k for k, m in enumerate(modes) if m[RR] == TRANSFER)
+    assert lifted > 0 and all(np.array_equal(phase, phases[0]) for phase in phases[:lifted])  # it stood first
+    height = plane_distance(fit_plane(commands[lifted - 1].feet_body))  # the body parallel to the slope
+    assert height == pytest.approx(wanted, abs=p.stand_tolerance)
+    support = np.array([m == SUPPORT for m in modes[-1]])
+    held = plane_distance(fit_plane(commands[-1].feet_body[support]))  # six posture time constants on
+    assert held == pytest.approx(wanted, abs=0.002)
 
 
 def test_with_searching_off_a_stance_foot_over_a_hole_stays_where_it_was_set_down(robot):
@@ -434,9 +463,10 @@ def _feet_after_one_tick(controller, force_body):
     return controller.feet.copy()
 
 
-@pytest.mark.parametrize("compliance", [1e-3, 3e-3])
-def test_stance_feet_give_way_to_the_forces_they_press_into_each_other_and_only_to_those(robot, compliance):
-    gait = GaitParameters()
+@pytest.mark.parametrize(("step", "rate"), [(5e-5, 20.0), (1.5e-4, 20.0), (5e-5, 50.0)])
+def test_stance_feet_give_way_to_the_forces_they_press_into_each_other_and_only_to_those(robot, step, rate):
+    """By as much each tick at any rate: the gain per tick is what the loop's one tick of delay keeps stable."""
+    gait = GaitParameters(rate=rate)
     off = frozenset(PIECES) - {"load_sharing"}
     force = np.zeros((6, 3))
     force[:, 2] = 10.0
@@ -444,12 +474,12 @@ def test_stance_feet_give_way_to_the_forces_they_press_into_each_other_and_only_
     squeeze = np.array([0.0, 3.0, 0.0])
     force[0] += squeeze  # the ground pushes LF and RF outward as hard: the legs press them against each other
     force[3] -= squeeze
-    stiff = _feet_after_one_tick(ReactiveGait(robot, gait, off, ReactiveParameters(tangential_compliance=0.0)), force)
-    parameters = ReactiveParameters(tangential_compliance=compliance)
+    stiff = _feet_after_one_tick(ReactiveGait(robot, gait, off, ReactiveParameters(tangential_step=0.0)), force)
+    parameters = ReactiveParameters(tangential_step=step)
     moved = _feet_after_one_tick(ReactiveGait(robot, gait, off, parameters), force) - stiff
     internal = np.zeros((6, 3))
     internal[0], internal[3] = squeeze, -squeeze  # RR, in transfer at tick 0, feels nothing and gives nothing
-    np.testing.assert_allclose(moved, compliance / gait.rate * internal, atol=1e-12)
+    np.testing.assert_allclose(moved, step * internal, atol=1e-12)
 
 
 def test_a_tripod_stance_gives_way_to_its_internal_forces_and_leaves_its_normal_loads_alone(robot):
@@ -464,11 +494,11 @@ def test_a_tripod_stance_gives_way_to_its_internal_forces_and_leaves_its_normal_
     squeeze = np.array([2.0, 3.0, 0.0])
     force[first] += squeeze
     force[second] -= squeeze
-    stiff = _feet_after_one_tick(ReactiveGait(robot, gait, off, ReactiveParameters(tangential_compliance=0.0)), force)
+    stiff = _feet_after_one_tick(ReactiveGait(robot, gait, off, ReactiveParameters(tangential_step=0.0)), force)
     moved = _feet_after_one_tick(ReactiveGait(robot, gait, off), force) - stiff
     internal = np.zeros((6, 3))
     internal[first], internal[second] = squeeze, -squeeze
-    np.testing.assert_allclose(moved, ReactiveParameters().tangential_compliance / gait.rate * internal, atol=1e-12)
+    np.testing.assert_allclose(moved, ReactiveParameters().tangential_step * internal, atol=1e-12)
     without = _feet_after_one_tick(ReactiveGait(robot, gait, frozenset(PIECES)), force)  # Eq. 15 alone
     np.testing.assert_array_equal(stiff[stance], without[stance])
 

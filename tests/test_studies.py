@@ -170,6 +170,16 @@ def test_sweep_command_line(tmp_path):
     assert bad.returncode == 2 and bad.stderr.startswith("error: parameter gait = 'gallop'")
 
 
+def test_a_study_walks_at_the_rate_given(tmp_path):
+    out = tmp_path / "slope"
+    result = _cli("study", "slope", "--quick", "--rate", "50", "--workers", "1", "--out", str(out), "--json")
+    assert result.returncode == 0, result.stderr
+    with ResultsStore(out / "results.sqlite", read_only=True) as store:
+        rows = store.rows()
+    assert rows and {row["rate"] for row in rows} == {50.0}
+    assert {row["controller"] for row in rows} == {"fixed"}
+
+
 def test_optimize_searches_stores_and_continues(tmp_path):
     pytest.importorskip("optuna")
     from hexgait.studies.optimize import SPACE, optimize

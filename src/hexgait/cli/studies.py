@@ -64,6 +64,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     study.add_argument("--quick", action="store_true", help="a coarser grid, for a first look")
     study.add_argument("--out", metavar="DIR", help="where the figure, table and store go (default out/NAME)")
     add_measurement_options(study, duration=False)
+    add_parameter_options(study, "gait", only=("rate",))
     _add_controller_option(study)
     _add_execution_options(study)
     add_robot_option(study)
@@ -180,7 +181,7 @@ def run_export(args: argparse.Namespace) -> None:
 def run_study_command(args: argparse.Namespace) -> None:
     study = study_named(args.name)
     out = output_folder(args.out or f"out/{study.name}", "--out")
-    overrides = measurement_options(args)
+    overrides = {**measurement_options(args), **parameter_options(args, "gait")}
     controllers = _controllers(args)
     execution = _execution(args, progress=not args.json)
     check_study(study, args.quick, overrides, args.robot, controllers)  # a refused study leaves no file behind

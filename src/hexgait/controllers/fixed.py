@@ -15,13 +15,18 @@ class FixedGait(OpenLoopController):
     name = "fixed"
 
     def __init__(self, robot: RobotDescription, gait: GaitParameters, disabled: frozenset[str] = frozenset()) -> None:
+        self.check(gait, disabled)
+        self.gait = gait
+        self.generator = GaitGenerator(robot, gait)
+
+    @classmethod
+    def check(cls, gait: GaitParameters, disabled: frozenset[str]) -> None:
+        """Refuse, before any walk is built, what the fixed gait cannot run: reflexes to switch off."""
         if disabled:
             raise HexgaitError(
                 f"the fixed gait has no reflexes to switch off ({', '.join(sorted(disabled))}); "
                 "--reactive-disable goes with --controller reactive"
             )
-        self.gait = gait
-        self.generator = GaitGenerator(robot, gait)
 
     def stance(self) -> Command:
         sample = self.generator.standing_stance()

@@ -14,7 +14,8 @@ can each be switched off (:data:`~hexgait.controllers.reflexes.PIECES`):
   does not see a contact on its side) tries again from where it was stopped, on a higher arc;
 - ``posture``: the body is held at its height above the plane fitted through the stance feet, raised by the
   ground's roughness (how far the last touch-downs were from the ground expected there; until they have measured
-  it, a start value where the robot was set down on uneven ground), and parallel to that plane; transfer
+  it, a start value where the robot was set down on uneven ground) or lowered on even ground steep enough to near
+  the friction limit (the robot stands down before it walks there), and parallel to that plane; transfer
   arcs clear the roughness too, aim that far below the expected ground and, on rough ground, are over their
   touch-down point before they end, coming straight down (at 20 Hz a foot that meets the ground early is otherwise
   dragged along it for the tick before its contact is sensed);
@@ -23,7 +24,8 @@ can each be switched off (:data:`~hexgait.controllers.reflexes.PIECES`):
   force ratio nears slipping taking more (forces estimated from the joint torques); it is three times faster on
   rough ground than on even ground, where the stance targets already fit the ground. Along the ground, each foot
   gives way to the tangential force it bears beyond its share, which stiff servos on an over-constrained stance
-  press into the ground;
+  press into the ground, by a step per tick (the loop's one tick of delay bounds its gain per tick, whatever the
+  rate);
 - ``stability``: a lift-off waits, the body shifting toward the rest of the support polygon, while the static
   margin without that leg would be below a minimum, or fewer feet than all but one of the schedule's supporting
   legs would be left loaded.
@@ -121,9 +123,10 @@ class ReactiveParameters:
                                             ``reach_share`` apply
     load_deadband          —       0.5      a foot's load within this share of weight / 6 of its share is left alone
     load_ratio             —       0.25     tangential-to-normal ratio above which a foot takes more load
-    tangential_compliance  m/N·s   1e-3     how fast a stance foot moves along the ground per newton of the
-                                            tangential force it bears beyond its share (the feet pushing against
-                                            each other)
+    tangential_step        m/N     5e-5     how far a stance foot moves along the ground, each tick, per newton of
+                                            the tangential force it bears beyond its share (the feet pushing
+                                            against each other): a gain per tick, the fastest give-way its one
+                                            tick's delay leaves stable at any rate (10⁻³ m/N·s at 20 Hz)
     reach_share            —       0.7      the share of a transfer after which its foot, with posture on, is over
                                             its touch-down point and comes straight down, on ground at least
                                             ``rough`` rough (on even ground the whole transfer, linear in between)
@@ -131,6 +134,11 @@ class ReactiveParameters:
                                             leads the foot sensed there in the body's x–y plane (what the servos
                                             cannot follow is not accumulated)
     stance_lead_z          m       0.10     the same along the body's z axis (a riser's height)
+    steep                  rad     38°      the tilt of even ground beyond which the body is lowered (the robot
+                                            stands down before it walks, as on uneven ground)
+    steepest               rad     42°      the tilt from which it is lowered all the way to ``steep_height``
+    steep_height           m       0.04     the body's height there (the gait's, if lower): near the friction limit
+                                            a lower centre of mass loads the uphill and downhill feet more evenly
     =====================  ======  =======  ========================================================================
     """
 
@@ -160,10 +168,13 @@ class ReactiveParameters:
     rough: float = 0.01
     load_deadband: float = 0.5
     load_ratio: float = 0.25
-    tangential_compliance: float = 1e-3
+    tangential_step: float = 5e-5
     reach_share: float = 0.7
     stance_lead: float = 0.05
     stance_lead_z: float = 0.1
+    steep: float = math.radians(38.0)
+    steepest: float = math.radians(42.0)
+    steep_height: float = 0.04
 
 
 @dataclass
@@ -213,8 +224,7 @@ class ReactiveGait(Controller):
         disabled: frozenset[str] = frozenset(),
         parameters: ReactiveParameters | None = None,
     ) -> None:
-        if gait.rate > MAX_RATE:
-            raise HexgaitError(f"rate {gait.rate:g} Hz: the reactive controller runs at up to {MAX_RATE:g} Hz")
+        self.check(gait, disabled)
         self.gait, self.disabled = gait, frozenset(disabled)
         self.parameters = parameters or ReactiveParameters()
         self.generator = GaitGenerator(robot, gait)  # Eq. 15, the home and touch-down points, the IK
@@ -228,6 +238,12 @@ class ReactiveGait(Controller):
         # the feet a lift-off must leave loaded: all but one of the schedule's supporting legs, three at least
         self.min_loaded = max(3, round(6 * gait.pattern.duty_factor) - 1)
         self.reset()
+
+    @classmethod
+    def check(cls, gait: GaitParameters, disabled: frozenset[str]) -> None:
+        """Refuse, before any walk is built, what the controller cannot run: a rate above :data:`MAX_RATE`."""
+        if gait.rate > MAX_RATE:
+            raise HexgaitError(f"rate {gait.rate:g} Hz: the reactive controller runs at up to {MAX_RATE:g} Hz")
 
     def on(self, piece: str) -> bool:
         """Whether a piece of the controller is switched on."""
@@ -303,18 +319,21 @@ class ReactiveGait(Controller):
         onto its belly); the schedule holds until they find it."""
         self.seated = True
         contact = self.detector.contact
-        if not contact.all() or self._loads_uneven(senses):
+        uneven = not contact.all() or self._loads_uneven(senses)
+        if uneven:
             p = self.parameters
             spread = (p.start_roughness + p.touch_tolerance) / 2.0  # the RMS that gives start_roughness
             self.surprises.extend(spread * (-1.0) ** k for k in range(p.roughness_footholds))
             self.roughness = self._measured_roughness()
-            if self.on("posture"):
-                for leg in range(6):
-                    transfer = self.transfers[leg]
-                    if transfer is not None:
-                        self.held[leg] = transfer.duration
-                        self.mode[leg], self.transfers[leg] = SUPPORT, None
-                self.standing = 1
+        plane = self._stance_plane(senses)
+        steep = plane is not None and self._steepness(plane) > 0.0
+        if self.on("posture") and (uneven or steep):
+            for leg in range(6):
+                transfer = self.transfers[leg]
+                if transfer is not None:
+                    self.held[leg] = transfer.duration
+                    self.mode[leg], self.transfers[leg] = SUPPORT, None
+            self.standing = 1
         if not self.on("searching"):
             return
         for leg in range(6):
@@ -433,10 +452,19 @@ class ReactiveGait(Controller):
         """The plane fitted through the stance feet on the ground (horizontal frame), None under three."""
         return fit_plane(senses.feet[self._support()])
 
-    def _target_height(self) -> float:
-        """The body's height to hold above the stance feet's plane: the gait's, raised by the roughness."""
+    def _target_height(self, plane: np.ndarray) -> float:
+        """The body's height to hold above the stance feet's ``plane``: the gait's, raised by the roughness; on even
+        ground tilted beyond ``steep``, lowered toward ``steep_height`` (reached at ``steepest``)."""
         p = self.parameters
-        return self.gait.body_height + min(p.max_raise, p.raise_gain * self.roughness)
+        raised = self.gait.body_height + min(p.max_raise, p.raise_gain * self.roughness)
+        return raised - self._steepness(plane) * max(0.0, self.gait.body_height - p.steep_height)
+
+    def _steepness(self, plane: np.ndarray) -> float:
+        """How steep the even ground under the stance ``plane`` is, from 0 (tilted ``steep`` or less, or rough)
+        to 1 (tilted ``steepest`` or more)."""
+        p = self.parameters
+        tilt = math.atan(math.hypot(plane[0], plane[1]))
+        return min(1.0, max(0.0, (tilt - p.steep) / (p.steepest - p.steep))) * (1.0 - self._rough_share())
 
     def _hold_posture(self, senses: _Senses) -> None:
         plane = self._stance_plane(senses)
@@ -445,7 +473,7 @@ class ReactiveGait(Controller):
         gain = 1.0 - math.exp(-1.0 / (self.gait.rate * self.parameters.posture_time))
         body_roll, body_pitch = roll_pitch(senses.tilt)
         ground_roll, ground_pitch = plane_angles(plane)
-        rise = gain * (self._target_height() - plane_distance(plane))
+        rise = gain * (self._target_height(plane) - plane_distance(plane))
         self._move_body(rise, -gain * (body_roll - ground_roll), -gain * (body_pitch - ground_pitch))
 
     def _move_body(self, rise: float, roll: float, pitch: float) -> None:
@@ -498,7 +526,7 @@ class ReactiveGait(Controller):
         if np.count_nonzero(loaded) >= 3:
             ratio_vector = tangential[loaded].sum(axis=0) / along[loaded].sum()
             internal = np.where(loaded[:, None], tangential - along[:, None] * ratio_vector, 0.0)
-            self.feet[support] += (p.tangential_compliance / self.gait.rate * internal) @ senses.tilt
+            self.feet[support] += (p.tangential_step * internal) @ senses.tilt
 
     def _limit_lead(self, senses: _Senses) -> None:
         """Anti-windup: a stance foot on the ground keeps its target within ``stance_lead`` of where the foot is
@@ -586,7 +614,7 @@ class ReactiveGait(Controller):
             self.feet[leg] = self.generator.support.step(self.feet[leg])
         p = self.parameters
         plane = self._stance_plane(senses)
-        risen = plane is not None and abs(self._target_height() - plane_distance(plane)) < p.stand_tolerance
+        risen = plane is not None and abs(self._target_height(plane) - plane_distance(plane)) < p.stand_tolerance
         if not (risen and SEARCH not in self.mode) and self.standing <= p.max_stand * self.gait.rate:
             return
         self.standing = 0

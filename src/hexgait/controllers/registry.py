@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 from hexgait.controllers.base import Controller
 from hexgait.controllers.fixed import FixedGait
 from hexgait.controllers.reactive import ReactiveGait
@@ -11,10 +9,8 @@ from hexgait.description import RobotDescription
 from hexgait.errors import UnknownNameError
 from hexgait.gait import GaitParameters
 
-ControllerFactory = Callable[[RobotDescription, GaitParameters, frozenset[str]], Controller]
-"""(robot, gait, the pieces switched off) → a controller."""
-
-CONTROLLERS: dict[str, ControllerFactory] = {"fixed": FixedGait, "reactive": ReactiveGait}
+CONTROLLERS: dict[str, type[FixedGait] | type[ReactiveGait]] = {"fixed": FixedGait, "reactive": ReactiveGait}
+"""Each built from (robot, gait, the pieces switched off)."""
 
 
 def make_controller(
@@ -25,3 +21,11 @@ def make_controller(
     if name not in CONTROLLERS:
         raise UnknownNameError("controller", name, CONTROLLERS)
     return CONTROLLERS[name](robot, gait, disabled)
+
+
+def check_controller(name: str, gait: GaitParameters, disabled: frozenset[str] = frozenset()) -> None:
+    """What :func:`make_controller` would refuse of that name, gait and pieces, without building the controller
+    (a sweep's points are checked before any walk)."""
+    if name not in CONTROLLERS:
+        raise UnknownNameError("controller", name, CONTROLLERS)
+    CONTROLLERS[name].check(gait, disabled)

@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Any
 
 from hexgait import __version__, budget
+from hexgait.controllers.registry import check_controller
 from hexgait.description import load_robot, robot_file
 from hexgait.errors import HexgaitError, UnknownNameError
 from hexgait.fingerprint import source_fingerprint
@@ -66,6 +67,7 @@ def make_points(scenarios: Sequence[dict[str, Any]], robot: str | Path | None = 
     for params in scenarios:
         effective = effective_parameters(params)  # refuses unknown parameters and bad values up front
         settings = walk_settings(params)
+        check_controller(settings.controller, settings.gait, settings.reactive_disable)  # now, not as failed rows
         check_walk_budget(settings, f"point ({_shown(params)}): a walk")  # refused now, not as a failed row
         steps += settings.physics_steps
         identity = json.dumps({"params": effective, "robot": robot_hash}, sort_keys=True)
