@@ -13,7 +13,15 @@ from hypothesis import strategies as st
 from hexgait.controllers.base import Observation
 from hexgait.controllers.contact import ContactDetector
 from hexgait.controllers.fixed import FixedGait
-from hexgait.controllers.posture import body_moved, fit_plane, plane_angles, plane_distance, roll_pitch, tilt
+from hexgait.controllers.posture import (
+    body_moved,
+    fit_plane,
+    plane_angles,
+    plane_distance,
+    plane_tilt,
+    roll_pitch,
+    tilt,
+)
 from hexgait.controllers.reactive import SEARCH, SUPPORT, TRANSFER, ReactiveGait, ReactiveParameters
 from hexgait.controllers.reflexes import PIECES, disabled_text, parse_disabled
 from hexgait.controllers.registry import make_controller
@@ -555,6 +563,7 @@ def test_a_plane_through_points_of_a_tilted_ground_gives_its_tilt_and_distance(r
     plane = fit_plane(local @ rotation.T)
     assert plane_angles(plane) == pytest.approx((roll, pitch), abs=1e-9)
     assert plane_distance(plane) == pytest.approx(height, abs=1e-9)
+    assert plane_tilt(plane) == pytest.approx(math.acos(rotation[2, 2]), abs=1e-7)  # its normal from the vertical
 
 
 @given(angles, angles, st.floats(-0.05, 0.05))

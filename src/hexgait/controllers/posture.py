@@ -40,6 +40,12 @@ def plane_angles(plane: np.ndarray) -> tuple[float, float]:
     return roll, pitch
 
 
+def plane_tilt(plane: np.ndarray) -> float:
+    """The angle between the plane z = a x + b y + c and the horizontal, rad."""
+    a, b, _ = plane
+    return math.atan(math.hypot(a, b))
+
+
 def body_moved(feet: np.ndarray, rise: float, roll: float, pitch: float) -> np.ndarray:
     """Foot targets (…, 3) in the body frame that keep the feet where they are while the body rises by ``rise`` m
     along its z axis and turns by :func:`tilt` (roll, pitch): p ↦ Rᵀ (p − rise ẑ)."""

@@ -57,6 +57,7 @@ from hexgait.controllers.posture import (
     plane_angles,
     plane_distance,
     plane_height,
+    plane_tilt,
     roll_pitch,
 )
 from hexgait.controllers.reflexes import EVENTS
@@ -463,8 +464,8 @@ class ReactiveGait(Controller):
         """How steep the even ground under the stance ``plane`` is, from 0 (tilted ``steep`` or less, or rough)
         to 1 (tilted ``steepest`` or more)."""
         p = self.parameters
-        tilt = math.atan(math.hypot(plane[0], plane[1]))
-        return min(1.0, max(0.0, (tilt - p.steep) / (p.steepest - p.steep))) * (1.0 - self._rough_share())
+        over = (plane_tilt(plane) - p.steep) / (p.steepest - p.steep)
+        return min(1.0, max(0.0, over)) * (1.0 - self._rough_share())
 
     def _hold_posture(self, senses: _Senses) -> None:
         plane = self._stance_plane(senses)

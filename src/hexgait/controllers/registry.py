@@ -18,14 +18,17 @@ def make_controller(
 ) -> Controller:
     """The controller of that name for the robot and gait, with the pieces of ``disabled`` switched off; an
     unknown name raises with the available ones."""
-    if name not in CONTROLLERS:
-        raise UnknownNameError("controller", name, CONTROLLERS)
-    return CONTROLLERS[name](robot, gait, disabled)
+    return _controller_class(name)(robot, gait, disabled)
 
 
 def check_controller(name: str, gait: GaitParameters, disabled: frozenset[str] = frozenset()) -> None:
     """What :func:`make_controller` would refuse of that name, gait and pieces, without building the controller
     (a sweep's points are checked before any walk)."""
+    _controller_class(name).check(gait, disabled)
+
+
+def _controller_class(name: str) -> type[FixedGait] | type[ReactiveGait]:
+    """The controller class of that name; an unknown name raises with the available ones."""
     if name not in CONTROLLERS:
         raise UnknownNameError("controller", name, CONTROLLERS)
-    CONTROLLERS[name].check(gait, disabled)
+    return CONTROLLERS[name]
