@@ -27,7 +27,7 @@ from hexgait.controllers.reflexes import PIECES, disabled_text, parse_disabled
 from hexgait.controllers.registry import make_controller
 from hexgait.errors import HexgaitError
 from hexgait.gait import GaitParameters, named_pattern, stability_margin
-from hexgait.kinematics import body_to_leg, inverse_kinematics
+from hexgait.kinematics import body_to_leg, forward_kinematics, inverse_kinematics, leg_to_body
 from hexgait.kinematics.frames import body_vectors_to_leg
 from hexgait.kinematics.statics import GRAVITY, gravity_in_legs, gravity_torques, point_jacobians
 
@@ -459,6 +459,39 @@ def test_stance_targets_never_run_away_from_feet_that_cannot_follow_them(robot):
     )
     assert free_along.max() > 1.4 * p.stance_lead and free_vertical.max() > 2 * p.stance_lead_z  # what they hold back
     assert free_limited > 10 * max(limited, 1)  # run away, the targets leave the legs' reach
+
+
+def _jump_after(tick, leg, forward):
+    """A ``watch`` for :func:`drive` that moves ``leg``'s foot target ``forward`` m along x after step ``tick`` (a
+    stance target jumps, as a re-planned one can)."""
+    steps = iter(range(tick + 1))
+
+    def watch(controller):
+        if next(steps, None) == tick:
+            controller.feet[leg, 0] += forward
+
+    return watch
+
+
+@pytest.mark.parametrize("rate", [20.0, 50.0])
+def test_the_joint_targets_sent_move_no_faster_than_the_servos_can_follow(robot, rate):
+    gait, jump_tick, leg = GaitParameters(rate=rate), 5, 0  # LF, in its support phase
+    runs = {}
+    for speed in (1.0, math.inf):
+        controller = ReactiveGait(robot, gait, ISOLATED, replace(ReactiveParameters(), target_speed=speed))
+        runs[speed] = drive(controller, 40, flat(gait.body_height), _jump_after(jump_tick, leg, 0.05))
+    most = robot.servo.speed_limit / rate
+    slowed, free = (np.array([c.q for c in runs[s]]) for s in (1.0, math.inf))
+    steps = np.abs(np.diff([controller.stance().q, *slowed], axis=0)).max(axis=2)  # (ticks, legs)
+    assert steps.max() <= most + 1e-12
+    jump = np.abs(free[jump_tick + 1] - free[jump_tick]).max()
+    assert jump > 1.5 * most  # a step the servo cannot follow in one tick
+    assert steps[jump_tick + 1, leg] == pytest.approx(most)
+    caught_up = next(k for k in range(jump_tick + 1, 40) if np.allclose(slowed[k], free[k], atol=1e-12, rtol=0))
+    assert caught_up <= jump_tick + 1 + math.ceil(jump / most)
+    np.testing.assert_allclose(slowed[caught_up:], free[caught_up:], atol=1e-12, rtol=0)  # then the same targets
+    sent = leg_to_body(forward_kinematics(slowed[jump_tick + 1], controller.geometry), controller.geometry)
+    np.testing.assert_allclose(runs[1.0][jump_tick + 1].feet_body, sent, atol=1e-12)  # the feet the joints put
 
 
 def _feet_after_one_tick(controller, force_body):

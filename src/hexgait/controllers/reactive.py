@@ -34,10 +34,13 @@ While one leg searches, the schedule holds: no leg lifts off, the stance feet st
 go on. While a lift-off waits, the phases hold but the body walks on: the stance feet keep Eq. 15's motion, so that
 the wait costs no travel. Posture and load sharing move the stance targets by increments; none leads the foot
 sensed under it by more than ``stance_lead`` (``stance_lead_z`` along z), so that what the servos cannot follow does
-not pile up. It uses only an :class:`~hexgait.controllers.base.Observation` — joint angles and torques, the IMU,
-the feet's normal forces, or, without foot sensors, their estimate from the torques
-(:mod:`hexgait.kinematics.statics`) — so that it can run on the robot's servo bus too. With every piece switched
-off it walks the fixed gait's targets.
+not pile up. Whatever the pieces ask, the joint targets sent move no faster than the servos' speed limit
+(``target_speed``): with the paper's servo law, which has no anti-windup, a jump the servo cannot follow (an
+elevator retry, a touch-down re-planned) winds up its integral and the joint swings about its target. It uses
+only an :class:`~hexgait.controllers.base.Observation` — joint angles and torques, the IMU, the feet's normal
+forces, or, without foot sensors, their estimate from the torques (:mod:`hexgait.kinematics.statics`) — so that it
+can run on the robot's servo bus too. With every piece switched off it walks the fixed gait's targets (as long as
+they move within the servos' speed limit).
 """
 
 from __future__ import annotations
@@ -135,6 +138,9 @@ class ReactiveParameters:
                                             leads the foot sensed there in the body's x–y plane (what the servos
                                             cannot follow is not accumulated)
     stance_lead_z          m       0.10     the same along the body's z axis (a riser's height)
+    target_speed           —       1.0      the joint targets sent move by at most this share of the servo's speed
+                                            limit over a tick: a target that outruns the servo winds up the
+                                            integral of the paper's servo law, and the joint swings about it
     steep                  rad     38°      the tilt of even ground beyond which the body is lowered (the robot
                                             stands down before it walks, as on uneven ground)
     steepest               rad     42°      the tilt from which it is lowered all the way to ``steep_height``
@@ -173,6 +179,7 @@ class ReactiveParameters:
     reach_share: float = 0.7
     stance_lead: float = 0.05
     stance_lead_z: float = 0.1
+    target_speed: float = 1.0
     steep: float = math.radians(38.0)
     steepest: float = math.radians(42.0)
     steep_height: float = 0.04
@@ -238,6 +245,7 @@ class ReactiveGait(Controller):
         self.uneven_load = p.uneven_share * leg_weight
         # the feet a lift-off must leave loaded: all but one of the schedule's supporting legs, three at least
         self.min_loaded = max(3, round(6 * gait.pattern.duty_factor) - 1)
+        self.max_target_step = p.target_speed * robot.servo.speed_limit / gait.rate  # rad a tick
         self.reset()
 
     @classmethod
@@ -550,6 +558,8 @@ class ReactiveGait(Controller):
     # Targets.
 
     def _command(self, t: float) -> Command:
+        """The joint targets of the feet's targets (a leg out of reach holds its last ones), each at most
+        ``max_target_step`` from the one sent the tick before."""
         contact = np.array([m == SUPPORT for m in self.mode])
         try:
             q = self.generator.joint_targets(self.feet, t)
@@ -564,8 +574,14 @@ class ReactiveGait(Controller):
                     self.feet[leg] = self.sent_feet[leg]
                     if self.mode[leg] == SEARCH:  # as deep as the leg reaches: search no more
                         self._touch_down(leg)
-        self.sent_q, self.sent_feet = q, self.feet.copy()
-        return Command(q, contact, self.feet.copy())
+        self.sent_feet = self.feet.copy()
+        sent = np.clip(q, self.sent_q - self.max_target_step, self.sent_q + self.max_target_step)
+        feet = self.feet.copy()
+        slowed = np.any(sent != q, axis=1)
+        if slowed.any():  # those legs' feet are sent where their slowed joint targets put them
+            feet[slowed] = leg_to_body(forward_kinematics(sent, self.geometry), self.geometry)[slowed]
+        self.sent_q = sent
+        return Command(sent, contact, feet)
 
     # The schedule.
 
