@@ -369,6 +369,67 @@ def test_a_swing_foot_pushed_back_by_a_risers_face_steps_onto_it_on_even_ground(
     assert foot[0] > edge and foot[2] == pytest.approx(top, abs=2e-3)  # on the riser
 
 
+FEMUR = 1
+
+
+def _held_femur(controller, start, ticks, torque, speed):
+    """Step ``controller`` on the flat floor (a foot is loaded where its target is at or below it), every joint at
+    the target sent the tick before but RR's femur for ``ticks`` ticks from tick ``start``: 0.2 rad off its target
+    (held there by something), at ``torque`` N·m, turning at ``speed`` rad/s. Stops at the first tick whose step
+    ends RR's transfer or retries it, or after the hold; returns that tick and the feet sensed then (6, 3)."""
+    height = controller.gait.body_height
+    command = controller.stance()
+    for tick in range(start + ticks):
+        q, omega, tau = command.q.copy(), np.zeros((6, 4)), np.zeros((6, 4))
+        if tick >= start:
+            q[RR, FEMUR] -= 0.2
+            omega[RR, FEMUR], tau[RR, FEMUR] = speed, torque
+        force = np.where(command.feet_body[:, 2] <= -height + 1e-9, LOAD, 0.0)
+        observation = Observation(tick, tick / controller.rate, q, omega, tau, force, LEVEL)
+        command = controller.step(observation)
+        transfer = controller.transfers[RR]
+        if transfer is None or transfer.retries:
+            return tick, leg_to_body(forward_kinematics(q, controller.geometry), controller.geometry)
+    return None, None
+
+
+@pytest.mark.parametrize("rate", [20.0, 50.0])
+@pytest.mark.parametrize(("torque_share", "speed", "stalls"), [(1.0, 0.0, True), (0.9, 0.0, False), (1.0, 0.5, False)])
+def test_a_transfer_whose_joint_stalls_for_the_stall_time_tries_again_from_where_its_foot_is(
+    robot, rate, torque_share, speed, stalls
+):
+    """A joint at its torque limit, not turning, off its target is stalled: held so for ``stall_time`` (the same
+    time at any rate), the transfer is retried from where its foot is sensed; a tick less, or a joint that turns or
+    is under the torque share, is not. The lag and push triggers are switched off: only the stall can fire."""
+    gait = GaitParameters(rate=rate)
+    parameters = replace(ReactiveParameters(), obstacle_lag=math.inf, obstacle_share=math.inf)
+    start = gait.transfer_ticks // 4  # RR's transfer runs from tick 0
+    needed = round(parameters.stall_time * rate)
+    torque = torque_share * robot.servo.torque_limit
+    for ticks in (needed - 1, needed):
+        controller = ReactiveGait(robot, gait, ISOLATED, parameters)
+        tick, sensed = _held_femur(controller, start, ticks, torque, speed)
+        if not stalls or ticks < needed:
+            assert tick is None and not any(controller.events().values())
+            continue
+        assert (tick - start + 1) / rate == pytest.approx(parameters.stall_time)
+        assert controller.events()["stalled"] == controller.events()["elevator"] == 1
+        np.testing.assert_array_equal(controller.transfers[RR].arc.liftoff, sensed[RR])
+        assert controller.mode[RR] == TRANSFER
+
+
+def test_a_transfer_that_stalls_with_its_retries_spent_touches_down_where_its_foot_is(robot):
+    gait = GaitParameters()
+    p = replace(ReactiveParameters(), obstacle_lag=math.inf, obstacle_share=math.inf, elevator_retries=0)
+    controller = ReactiveGait(robot, gait, ISOLATED, p)
+    start, needed = gait.transfer_ticks // 4, round(p.stall_time * gait.rate)
+    tick, sensed = _held_femur(controller, start, needed, robot.servo.torque_limit, 0.0)
+    assert tick == start + needed - 1 and controller.events()["stalled"] == 1 and controller.events()["elevator"] == 0
+    assert controller.mode[RR] == SUPPORT  # long before its transfer's end
+    stood = controller.generator.support.step(sensed[RR] - [0.0, 0.0, p.press])  # and the stance moved on a tick
+    np.testing.assert_allclose(controller.feet[RR], stood, atol=1e-15)
+
+
 def test_a_lift_off_waits_while_the_support_left_would_not_hold_the_body(robot):
     gait = GaitParameters()
     controller = ReactiveGait(robot, gait, ISOLATED | {"searching"})

@@ -11,7 +11,9 @@ can each be switched off (:data:`~hexgait.controllers.reflexes.PIECES`):
   that does not feel the ground (the robot was set down with it over a hole);
 - ``elevator``: a foot that hits something in the first half of its transfer (a contact, or lagging behind its
   target) or, on even ground, that the joint torques say is pushed back along it (a riser: the foot's touch sensor
-  does not see a contact on its side) tries again from where it was stopped, on a higher arc;
+  does not see a contact on its side) tries again from where it was stopped, on a higher arc; so does a transfer
+  whose joint stalls (held at its torque limit, off its target, for ``stall_time``) at any point of it, and one
+  that stalls once its retries are spent touches down where its foot is;
 - ``posture``: the body is held at its height above the plane fitted through the stance feet, raised by the
   ground's roughness (how far the last touch-downs were from the ground expected there; until they have measured
   it, a start value where the robot was set down on uneven ground) or lowered on even ground steep enough to near
@@ -104,6 +106,13 @@ class ReactiveParameters:
     obstacle_share         —       2.0      on even ground (roughness under ``rough``), a transfer foot off the
                                             ground pushed back along its transfer by this share of weight / 6
                                             (estimated from the joint torques) has hit something
+    stall_share            —       0.95     a joint whose torque is at least this share of the servo's torque
+                                            limit, ...
+    stall_speed            rad/s   0.2      ... turning slower than this ...
+    stall_error            rad     0.1      ... and farther than this from the target sent to it is stalled
+    stall_time             s       0.2      a transfer with a joint stalled this long has hit something (the
+                                            paper's servo law, which has no anti-windup, winds up the stalled
+                                            joint's integral, and the joint swings when the foot breaks free)
     posture_time           s       0.5      time constant of the body's height and attitude correction
     roughness_footholds    —       6        touch-downs the roughness is estimated over
     start_roughness        m       0.05     the roughness taken where the robot was set down on uneven ground,
@@ -159,6 +168,10 @@ class ReactiveParameters:
     elevator_retries: int = 3
     obstacle_lag: float = 0.03
     obstacle_share: float = 2.0
+    stall_share: float = 0.95
+    stall_speed: float = 0.2
+    stall_error: float = 0.1
+    stall_time: float = 0.2
     posture_time: float = 0.5
     roughness_footholds: int = 6
     start_roughness: float = 0.05
@@ -189,7 +202,8 @@ class ReactiveParameters:
 class _Transfer:
     """A transfer under way: its arc, the ticks since it began and the ticks it lasts, its horizontal direction from
     lift-off to touch-down (body frame; kept through the elevator's retries, whose arcs may start next to the
-    touch-down point), the retries of the elevator reflex, and whether the foot has left the ground yet."""
+    touch-down point), the retries of the elevator reflex, whether the foot has left the ground yet, and the
+    ticks a joint of its leg has been stalled for in a row."""
 
     arc: TransferArc
     elapsed: int
@@ -197,6 +211,7 @@ class _Transfer:
     direction: np.ndarray
     retries: int = 0
     lifted: bool = False
+    stalled: int = 0
 
     @classmethod
     def begin(cls, arc: TransferArc, duration: int) -> _Transfer:
@@ -207,7 +222,8 @@ class _Transfer:
 @dataclass(frozen=True, eq=False)
 class _Senses:
     """One tick's observation, in the controller's terms. ``tilt`` turns body-frame vectors into the horizontal
-    frame (z up, x the body's heading); feet (6, 3) m and forces (6, 3) N are in that frame; normal (6,) N."""
+    frame (z up, x the body's heading); feet (6, 3) m and forces (6, 3) N are in that frame; normal (6,) N;
+    ``stalled`` (6,) whether a joint of each leg is stalled."""
 
     tilt: np.ndarray
     feet: np.ndarray
@@ -217,6 +233,7 @@ class _Senses:
     made: np.ndarray
     broken: np.ndarray
     com: np.ndarray
+    stalled: np.ndarray
 
 
 class ReactiveGait(Controller):
@@ -246,6 +263,8 @@ class ReactiveGait(Controller):
         # the feet a lift-off must leave loaded: all but one of the schedule's supporting legs, three at least
         self.min_loaded = max(3, round(6 * gait.pattern.duty_factor) - 1)
         self.max_target_step = p.target_speed * robot.servo.speed_limit / gait.rate  # rad a tick
+        self.stall_torque = p.stall_share * robot.servo.torque_limit
+        self.stall_ticks = max(1, round(p.stall_time * gait.rate))
         self.reset()
 
     @classmethod
@@ -314,7 +333,14 @@ class ReactiveGait(Controller):
         normal = force[:, 2] if observation.foot_force is None else np.asarray(observation.foot_force, dtype=float)
         made, broken = self.detector.update(normal)
         com = tilt @ center_of_mass(observation.q, self.geometry, self.masses)
-        return _Senses(tilt, feet_body @ tilt.T, feet_body, force, normal, made, broken, com)
+        p = self.parameters
+        stalled = np.any(
+            (np.abs(observation.tau) >= self.stall_torque)
+            & (np.abs(observation.omega) < p.stall_speed)
+            & (np.abs(self.sent_q - observation.q) > p.stall_error),
+            axis=1,
+        )
+        return _Senses(tilt, feet_body @ tilt.T, feet_body, force, normal, made, broken, com, stalled)
 
     def _set_down(self, senses: _Senses) -> None:
         """The first tick. A robot set down on uneven ground (a foot not touching it, or loads far from the shares
@@ -380,7 +406,15 @@ class ReactiveGait(Controller):
                 self._touch_down(leg, senses.feet_body[leg])
             return
         p = self.parameters
-        if not self.on("elevator") or transfer.retries >= p.elevator_retries:
+        if not self.on("elevator"):
+            return
+        transfer.stalled = transfer.stalled + 1 if senses.stalled[leg] else 0
+        jammed = transfer.stalled >= self.stall_ticks
+        if jammed:
+            self.counts["stalled"] += 1
+        if transfer.retries >= p.elevator_retries:
+            if jammed:  # pressing on would wind the stalled servo up further: the foot stays where it is
+                self._touch_down(leg, senses.feet_body[leg])
             return
         hit = transfer.lifted and contact and fraction < 0.5
         lagging = _CLEAR <= fraction < 0.5 and self._lag(leg, transfer, senses) > p.obstacle_lag
@@ -388,7 +422,7 @@ class ReactiveGait(Controller):
         riser = (
             transfer.lifted and not contact and self.roughness < p.rough and (not transfer.retries or fraction >= 0.5)
         )
-        if hit or lagging or (riser and self._pushed_back(leg, transfer, senses)):
+        if hit or lagging or jammed or (riser and self._pushed_back(leg, transfer, senses)):
             self._elevate(leg, transfer, senses)
 
     def _pushed_back(self, leg: int, transfer: _Transfer, senses: _Senses) -> bool:
@@ -428,6 +462,7 @@ class ReactiveGait(Controller):
             duration=remaining,
             retries=transfer.retries + 1,
             lifted=False,
+            stalled=0,
         )
         self.feet[leg] = start
         self.counts["elevator"] += 1

@@ -19,6 +19,7 @@ EVENTS = (
     "searching",
     "search_depth_reached",
     "elevator",
+    "stalled",
     "liftoff_delayed",
     "workspace_limited",
 )
