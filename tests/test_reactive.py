@@ -32,6 +32,7 @@ from hexgait.kinematics.frames import body_vectors_to_leg
 from hexgait.kinematics.statics import GRAVITY, gravity_in_legs, gravity_torques, point_jacobians
 
 RR = 5  # the rear right leg: the wave gait's first transfer, from tick 0 to 20
+FEMUR = 1  # a leg's second joint
 LOAD = 10.0  # N on a foot on the ground
 ISOLATED = frozenset({"posture", "load_sharing"})  # scripted feet carry no torques: leave those two out
 LEVEL = np.array([1.0, 0.0, 0.0, 0.0])  # the IMU's orientation of a level body
@@ -367,9 +368,6 @@ def test_a_swing_foot_pushed_back_by_a_risers_face_steps_onto_it_on_even_ground(
     landed = int(np.argmax(support[1:])) + 1  # where the transfer that began at tick 0 ends
     foot = commands[landed].feet_body[RR]
     assert foot[0] > edge and foot[2] == pytest.approx(top, abs=2e-3)  # on the riser
-
-
-FEMUR = 1
 
 
 def _held_femur(controller, start, ticks, torque, speed):
