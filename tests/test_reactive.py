@@ -392,13 +392,16 @@ def _held_femur(controller, start, ticks, torque, speed):
 
 
 @pytest.mark.parametrize("rate", [20.0, 50.0])
-@pytest.mark.parametrize(("torque_share", "speed", "stalls"), [(1.0, 0.0, True), (0.9, 0.0, False), (1.0, 0.5, False)])
+@pytest.mark.parametrize(
+    ("torque_share", "speed", "stalls"), [(1.0, 0.0, True), (1.0, 0.5, True), (0.9, 0.0, False), (1.0, 0.7, False)]
+)
 def test_a_transfer_whose_joint_stalls_for_the_stall_time_tries_again_from_where_its_foot_is(
     robot, rate, torque_share, speed, stalls
 ):
-    """A joint at its torque limit, not turning, off its target is stalled: held so for ``stall_time`` (the same
-    time at any rate), the transfer is retried from where its foot is sensed; a tick less, or a joint that turns or
-    is under the torque share, is not. The lag and push triggers are switched off: only the stall can fire."""
+    """A joint at its torque limit, off its target and still or creeping toward it (0.2 rad off at 0.5 rad/s:
+    ``stall_closing`` 3/s asks for 0.6) is stalled: held so for ``stall_time`` (the same time at any rate), the
+    transfer is retried from where its foot is sensed; a tick less, a joint turning at 0.7 rad/s, or one under the
+    torque share, is not. The lag and push triggers are switched off: only the stall can fire."""
     gait = GaitParameters(rate=rate)
     parameters = replace(ReactiveParameters(), obstacle_lag=math.inf, obstacle_share=math.inf)
     start = gait.transfer_ticks // 4  # RR's transfer runs from tick 0

@@ -12,8 +12,9 @@ can each be switched off (:data:`~hexgait.controllers.reflexes.PIECES`):
 - ``elevator``: a foot that hits something in the first half of its transfer (a contact, or lagging behind its
   target) or, on even ground, that the joint torques say is pushed back along it (a riser: the foot's touch sensor
   does not see a contact on its side) tries again from where it was stopped, on a higher arc; so does a transfer
-  whose joint stalls (held at its torque limit, off its target, for ``stall_time``) at any point of it, and one
-  that stalls once its retries are spent touches down where its foot is;
+  whose joint stalls (held at its torque limit, off its target and turning too slowly to reach it soon, for
+  ``stall_time``) at any point of it, and one that stalls once its retries are spent touches down where its foot
+  is;
 - ``posture``: the body is held at its height above the plane fitted through the stance feet, raised by the
   ground's roughness (how far the last touch-downs were from the ground expected there; until they have measured
   it, a start value where the robot was set down on uneven ground) or lowered on even ground steep enough to near
@@ -108,8 +109,10 @@ class ReactiveParameters:
                                             (estimated from the joint torques) has hit something
     stall_share            —       0.95     a joint whose torque is at least this share of the servo's torque
                                             limit, ...
-    stall_speed            rad/s   0.2      ... turning slower than this ...
-    stall_error            rad     0.1      ... and farther than this from the target sent to it is stalled
+    stall_error            rad     0.1      ... farther than this from the target sent to it ...
+    stall_closing          1/s     3.0      ... and turning slower than this many times that distance a second (a
+                                            joint held by an obstacle creeps toward its target; a free one that
+                                            far off slews at the servo's speed limit) is stalled
     stall_time             s       0.2      a transfer with a joint stalled this long has hit something (the
                                             paper's servo law, which has no anti-windup, winds up the stalled
                                             joint's integral, and the joint swings when the foot breaks free)
@@ -169,8 +172,8 @@ class ReactiveParameters:
     obstacle_lag: float = 0.03
     obstacle_share: float = 2.0
     stall_share: float = 0.95
-    stall_speed: float = 0.2
     stall_error: float = 0.1
+    stall_closing: float = 3.0
     stall_time: float = 0.2
     posture_time: float = 0.5
     roughness_footholds: int = 6
@@ -334,10 +337,11 @@ class ReactiveGait(Controller):
         made, broken = self.detector.update(normal)
         com = tilt @ center_of_mass(observation.q, self.geometry, self.masses)
         p = self.parameters
+        error = np.abs(self.sent_q - observation.q)
         stalled = np.any(
             (np.abs(observation.tau) >= self.stall_torque)
-            & (np.abs(observation.omega) < p.stall_speed)
-            & (np.abs(self.sent_q - observation.q) > p.stall_error),
+            & (error > p.stall_error)
+            & (np.abs(observation.omega) < p.stall_closing * error),
             axis=1,
         )
         return _Senses(tilt, feet_body @ tilt.T, feet_body, force, normal, made, broken, com, stalled)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Protocol
+
 from hexgait.controllers.base import Controller
 from hexgait.controllers.fixed import FixedGait
 from hexgait.controllers.reactive import ReactiveGait
@@ -9,8 +11,17 @@ from hexgait.description import RobotDescription
 from hexgait.errors import UnknownNameError
 from hexgait.gait import GaitParameters
 
-CONTROLLERS: dict[str, type[FixedGait] | type[ReactiveGait]] = {"fixed": FixedGait, "reactive": ReactiveGait}
-"""Each built from (robot, gait, the pieces switched off)."""
+
+class ControllerClass(Protocol):
+    """What the registry asks of a controller class: built from the robot, the gait and the pieces switched off,
+    and able to say what it would refuse of a gait and pieces before it is built."""
+
+    def __call__(self, robot: RobotDescription, gait: GaitParameters, disabled: frozenset[str]) -> Controller: ...
+
+    def check(self, gait: GaitParameters, disabled: frozenset[str]) -> None: ...
+
+
+CONTROLLERS: dict[str, ControllerClass] = {"fixed": FixedGait, "reactive": ReactiveGait}
 
 
 def make_controller(
@@ -27,7 +38,7 @@ def check_controller(name: str, gait: GaitParameters, disabled: frozenset[str] =
     _controller_class(name).check(gait, disabled)
 
 
-def _controller_class(name: str) -> type[FixedGait] | type[ReactiveGait]:
+def _controller_class(name: str) -> ControllerClass:
     """The controller class of that name; an unknown name raises with the available ones."""
     if name not in CONTROLLERS:
         raise UnknownNameError("controller", name, CONTROLLERS)
