@@ -370,17 +370,17 @@ def test_a_swing_foot_pushed_back_by_a_risers_face_steps_onto_it_on_even_ground(
     assert foot[0] > edge and foot[2] == pytest.approx(top, abs=2e-3)  # on the riser
 
 
-def _held_femur(controller, start, ticks, torque, speed):
+def _held_femur(controller, start, ticks, torque, speed, offset=0.2):
     """Step ``controller`` on the flat floor (a foot is loaded where its target is at or below it), every joint at
-    the target sent the tick before but RR's femur for ``ticks`` ticks from tick ``start``: 0.2 rad off its target
-    (held there by something), at ``torque`` N·m, turning at ``speed`` rad/s. Stops at the first tick whose step
+    the target sent the tick before but RR's femur for ``ticks`` ticks from tick ``start``: ``offset`` rad off its
+    target (held there by something), at ``torque`` N·m, turning at ``speed`` rad/s. Stops at the first tick whose step
     ends RR's transfer or retries it, or after the hold; returns that tick and the feet sensed then (6, 3)."""
     height = controller.gait.body_height
     command = controller.stance()
     for tick in range(start + ticks):
         q, omega, tau = command.q.copy(), np.zeros((6, 4)), np.zeros((6, 4))
         if tick >= start:
-            q[RR, FEMUR] -= 0.2
+            q[RR, FEMUR] -= offset
             omega[RR, FEMUR], tau[RR, FEMUR] = speed, torque
         force = np.where(command.feet_body[:, 2] <= -height + 1e-9, LOAD, 0.0)
         observation = Observation(tick, tick / controller.rate, q, omega, tau, force, LEVEL)
@@ -393,15 +393,23 @@ def _held_femur(controller, start, ticks, torque, speed):
 
 @pytest.mark.parametrize("rate", [20.0, 50.0])
 @pytest.mark.parametrize(
-    ("torque_share", "speed", "stalls"), [(1.0, 0.0, True), (1.0, 0.5, True), (0.9, 0.0, False), (1.0, 0.7, False)]
+    ("offset", "torque_share", "speed", "stalls"),
+    [
+        (0.2, 1.0, 0.0, True),
+        (0.2, 1.0, 0.5, True),
+        (0.2, 0.9, 0.0, False),
+        (0.2, 1.0, 0.7, False),
+        (0.08, 1.0, 0.0, False),
+    ],
 )
 def test_a_transfer_whose_joint_stalls_for_the_stall_time_tries_again_from_where_its_foot_is(
-    robot, rate, torque_share, speed, stalls
+    robot, rate, offset, torque_share, speed, stalls
 ):
     """A joint at its torque limit, off its target and still or creeping toward it (0.2 rad off at 0.5 rad/s:
     ``stall_closing`` 3/s asks for 0.6) is stalled: held so for ``stall_time`` (the same time at any rate), the
-    transfer is retried from where its foot is sensed; a tick less, a joint turning at 0.7 rad/s, or one under the
-    torque share, is not. The lag and push triggers are switched off: only the stall can fire."""
+    transfer is retried from where its foot is sensed; a tick less, a joint turning at 0.7 rad/s, one under the
+    torque share, or one within ``stall_error`` (0.1 rad) of its target, is not. The lag and push triggers are
+    switched off: only the stall can fire."""
     gait = GaitParameters(rate=rate)
     parameters = replace(ReactiveParameters(), obstacle_lag=math.inf, obstacle_share=math.inf)
     start = gait.transfer_ticks // 4  # RR's transfer runs from tick 0
@@ -409,7 +417,7 @@ def test_a_transfer_whose_joint_stalls_for_the_stall_time_tries_again_from_where
     torque = torque_share * robot.servo.torque_limit
     for ticks in (needed - 1, needed):
         controller = ReactiveGait(robot, gait, ISOLATED, parameters)
-        tick, sensed = _held_femur(controller, start, ticks, torque, speed)
+        tick, sensed = _held_femur(controller, start, ticks, torque, speed, offset)
         if not stalls or ticks < needed:
             assert tick is None and not any(controller.events().values())
             continue
