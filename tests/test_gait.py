@@ -14,7 +14,7 @@ from hexgait.gait import (
     stability_margin,
 )
 from hexgait.gait.generator import transfer_duration
-from hexgait.gait.trajectory import SupportMotion, TransferArc
+from hexgait.gait.trajectory import SupportMotion, TransferArc, eased_in
 
 
 def _run(robot, cycles=2, **kwargs):
@@ -117,6 +117,27 @@ def test_a_landing_transfer_keeps_the_arcs_height_and_is_over_its_end_from_its_r
     if fraction >= reach:
         np.testing.assert_allclose(position[:2], aep[:2], atol=1e-12)
     np.testing.assert_array_equal(arc.landing(fraction, 1.0), arc.at(fraction))
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    share=st.one_of(st.just(0.0), st.floats(1e-3, 0.9)),
+    fractions=st.lists(st.floats(0.0, 1.0), min_size=2, max_size=20),
+)
+def test_an_eased_transfer_starts_from_rest_never_leads_the_uneased_one_and_ends_with_it(share, fractions):
+    fractions = sorted(fractions)
+    eased = [eased_in(f, share) for f in fractions]
+    assert eased == sorted(eased)  # it never goes back
+    assert all(0.0 <= e <= f + 1e-15 for e, f in zip(eased, fractions, strict=True))
+    assert eased_in(0.0, share) == 0.0 and eased_in(1.0, share) == 1.0
+    if share == 0.0:
+        assert eased == fractions
+        return
+    start, pace = 1e-6 * share, 1.0 / (share * (2.0 - share))
+    assert eased_in(start, share) / start == pytest.approx(pace * start)  # from rest: its pace grows from 0
+    before, after = (eased_in(share + d, share) - eased_in(share, share) for d in (-1e-7, 1e-7))
+    assert -before == pytest.approx(after, rel=1e-4)  # no jump of pace where it stops accelerating
+    assert eased_in(share, share) < share  # behind the uneased transfer by then
 
 
 @settings(max_examples=60, deadline=None)

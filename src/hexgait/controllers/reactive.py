@@ -28,7 +28,9 @@ can each be switched off (:data:`~hexgait.controllers.reflexes.PIECES`):
   rough ground than on even ground, where the stance targets already fit the ground. Along the ground, each foot
   gives way to the tangential force it bears beyond its share, which stiff servos on an over-constrained stance
   press into the ground, by a step per tick (the loop's one tick of delay bounds its gain per tick, whatever the
-  rate);
+  rate). Near the friction limit (even ground tilted beyond ``steep``), a foot leaves the ground from rest, easing
+  into its transfer, so that the stance feet take its load over several ticks (a foot that leaves at the arc's
+  pace hands its load over within a tick, and the stance feet, at the friction cone's edge, slide);
 - ``stability``: a lift-off waits, the body shifting toward the rest of the support polygon, while the static
   margin without that leg would be below a minimum, or fewer feet than all but one of the schedule's supporting
   legs would be left loaded.
@@ -70,7 +72,7 @@ from hexgait.controllers.reflexes import EVENTS
 from hexgait.description import RobotDescription
 from hexgait.errors import HexgaitError, JointLimitError, UnreachableError
 from hexgait.gait import GaitGenerator, GaitParameters, stability_margin
-from hexgait.gait.trajectory import TransferArc
+from hexgait.gait.trajectory import TransferArc, eased_in
 from hexgait.kinematics import (
     body_to_leg,
     center_of_mass,
@@ -158,6 +160,10 @@ class ReactiveParameters:
     steepest               rad     42°      the tilt from which it is lowered all the way to ``steep_height``
     steep_height           m       0.04     the body's height there (the gait's, if lower): near the friction limit
                                             a lower centre of mass loads the uphill and downhill feet more evenly
+    lift_ease              —       0.2      with load sharing on, the share of a transfer over which its foot starts
+                                            from rest, on even ground tilted ``steepest`` or more (none at ``steep``
+                                            or less, linear in between): uniformly accelerated along its arc, then
+                                            at a constant pace, it arrives when the transfer ends
     =====================  ======  =======  ========================================================================
     """
 
@@ -199,14 +205,16 @@ class ReactiveParameters:
     steep: float = math.radians(38.0)
     steepest: float = math.radians(42.0)
     steep_height: float = 0.04
+    lift_ease: float = 0.2
 
 
 @dataclass
 class _Transfer:
     """A transfer under way: its arc, the ticks since it began and the ticks it lasts, its horizontal direction from
     lift-off to touch-down (body frame; kept through the elevator's retries, whose arcs may start next to the
-    touch-down point), the retries of the elevator reflex, whether the foot has left the ground yet, and the
-    ticks a joint of its leg has been stalled for in a row."""
+    touch-down point), the retries of the elevator reflex, whether the foot has left the ground yet, the ticks a
+    joint of its leg has been stalled for in a row, and the share of it over which its foot starts from rest
+    (:func:`~hexgait.gait.trajectory.eased_in`)."""
 
     arc: TransferArc
     elapsed: int
@@ -215,11 +223,12 @@ class _Transfer:
     retries: int = 0
     lifted: bool = False
     stalled: int = 0
+    ease: float = 0.0
 
     @classmethod
-    def begin(cls, arc: TransferArc, duration: int) -> _Transfer:
-        """A transfer along ``arc`` that lasts ``duration`` ticks."""
-        return cls(arc, 0, duration, arc.touchdown[:2] - arc.liftoff[:2])
+    def begin(cls, arc: TransferArc, duration: int, ease: float = 0.0) -> _Transfer:
+        """A transfer along ``arc`` that lasts ``duration`` ticks, its foot starting from rest over ``ease`` of it."""
+        return cls(arc, 0, duration, arc.touchdown[:2] - arc.liftoff[:2], ease=ease)
 
 
 @dataclass(frozen=True, eq=False)
@@ -467,6 +476,7 @@ class ReactiveGait(Controller):
             retries=transfer.retries + 1,
             lifted=False,
             stalled=0,
+            ease=0.0,
         )
         self.feet[leg] = start
         self.counts["elevator"] += 1
@@ -656,7 +666,7 @@ class ReactiveGait(Controller):
             # Eq. 15; a searching foot keeps pace with the ground it is about to meet.
             self.feet[leg] = self.generator.support.step(self.feet[leg])
             if self.mode[leg] == SUPPORT and self.phase[leg] == 0 and not waiting:
-                self._lift_off(leg)
+                self._lift_off(leg, senses)
 
     def _stand_up(self, senses: _Senses) -> None:
         """A tick of standing up (:meth:`_set_down`): the phases hold but, as while a lift-off waits, the body walks
@@ -676,7 +686,7 @@ class ReactiveGait(Controller):
         self.standing = 0
         for leg, ticks in self.held.items():
             if self.mode[leg] == SUPPORT:  # one still searching at the time limit goes on searching
-                self._lift_off(leg, ticks)
+                self._lift_off(leg, senses, ticks)
         self.held = {}
 
     def _lift_off_waits(self, due: list[int], senses: _Senses) -> bool:
@@ -716,7 +726,7 @@ class ReactiveGait(Controller):
         transfer = self.transfers[leg]
         assert transfer is not None
         transfer.elapsed += 1
-        fraction = min(1.0, transfer.elapsed / transfer.duration)
+        fraction = eased_in(min(1.0, transfer.elapsed / transfer.duration), transfer.ease)
         self.feet[leg] = transfer.arc.landing(fraction, self._reach())
         if transfer.elapsed < transfer.duration:
             return
@@ -762,13 +772,16 @@ class ReactiveGait(Controller):
         self.counts["search_depth_reached"] += 1
         self._touch_down(leg)
 
-    def _lift_off(self, leg: int, ticks: int | None = None) -> None:
+    def _lift_off(self, leg: int, senses: _Senses, ticks: int | None = None) -> None:
         """The leg leaves the ground: an arc from here (the PEP) to its touch-down point, over ``ticks`` (the
-        transfer's, unless given)."""
+        transfer's, unless given), its foot starting from rest near the friction limit (``lift_ease``)."""
         clearance = self.gait.step_height + (self.roughness if self.on("posture") else 0.0)
         self.mode[leg] = TRANSFER
         arc = self._arc(self.feet[leg], leg, clearance)
-        self.transfers[leg] = _Transfer.begin(arc, self.gait.transfer_ticks if ticks is None else ticks)
+        plane = self._stance_plane(senses)
+        steep = 0.0 if plane is None or not self.on("load_sharing") else self._steepness(plane)
+        duration = self.gait.transfer_ticks if ticks is None else ticks
+        self.transfers[leg] = _Transfer.begin(arc, duration, self.parameters.lift_ease * steep)
 
     def _arc(self, liftoff: np.ndarray, leg: int, clearance: float) -> TransferArc:
         """The transfer arc from ``liftoff`` to the leg's touch-down point: on the nominal ground or, with posture

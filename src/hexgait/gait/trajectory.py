@@ -99,3 +99,12 @@ class TransferArc:
         position = self.at(min(1.0, fraction / reach))
         position[2] = self.at(fraction)[2]
         return position
+
+
+def eased_in(fraction: float, share: float) -> float:
+    """The share of its path a transfer's foot has covered at ``fraction`` ∈ [0, 1] of its time when it starts from
+    rest: uniformly accelerated over the first ``share`` ∈ [0, 1) of the time, then at a constant pace, its path
+    done at the time's end (a share of 0 leaves the time as it is)."""
+    if fraction < share:
+        return fraction * (fraction / share) / (2.0 - share)
+    return (2.0 * fraction - share) / (2.0 - share)

@@ -51,7 +51,7 @@ class Plan:
     heights: tuple[float, ...]
     seeds: tuple[int, ...]
     field_seeds: tuple[int, ...]  # rock and block fields
-    headings_deg: tuple[float, ...]  # start headings on the curb and the stairs
+    headings_deg: tuple[float, ...]  # start headings on the curb and the stairs (deterministic terrains)
     ablation_heights: tuple[float, ...]
     ablation_pieces: tuple[str, ...]
     sensing_heights: tuple[float, ...]
@@ -62,7 +62,7 @@ FULL = Plan(
     heights=tuple(HEIGHTS),
     seeds=tuple(range(20)),
     field_seeds=tuple(range(20)),
-    headings_deg=(-10.0, -5.0, 0.0, 5.0, 10.0),
+    headings_deg=tuple(float(a) for a in range(-20, 21, 2)),  # 21 headings: as many walks as a field's seeds, and 0°
     ablation_heights=(0.1,),
     ablation_pieces=tuple(PIECES),
     sensing_heights=(0.05, 0.1),
