@@ -135,7 +135,7 @@ def test_an_eased_transfer_starts_from_rest_never_leads_the_uneased_one_and_ends
         return
     start, pace = 1e-6 * share, 1.0 / (share * (2.0 - share))
     assert eased_in(start, share) / start == pytest.approx(pace * start)  # from rest: its pace grows from 0
-    before, after = (eased_in(share + d, share) - eased_in(share, share) for d in (-1e-7, 1e-7))
+    before, after = (eased_in(share + d, share) - eased_in(share, share) for d in (-1e-6 * share, 1e-6 * share))
     assert -before == pytest.approx(after, rel=1e-4)  # no jump of pace where it stops accelerating
     assert eased_in(share, share) < share  # behind the uneased transfer by then
 

@@ -240,11 +240,15 @@ def test_on_a_slope_near_the_friction_limit_the_body_crouches_before_it_walks(ro
     assert held == pytest.approx(wanted, abs=0.002)
 
 
-@pytest.mark.parametrize("slope_deg", [30.0, 45.0])
-def test_near_the_friction_limit_a_foot_leaves_the_ground_from_rest_and_lands_when_the_arc_does(robot, slope_deg):
+@pytest.mark.parametrize(
+    ("slope_deg", "disabled"), [(30.0, {"posture"}), (45.0, {"posture"}), (45.0, {"posture", "load_sharing"})]
+)
+def test_near_the_friction_limit_a_foot_leaves_the_ground_from_rest_and_lands_when_the_arc_does(
+    robot, slope_deg, disabled
+):
     """Beyond ``steep``, with load sharing on, a transfer's foot starts from rest over ``lift_ease`` of it, so that
-    the stance takes its load over several ticks, and ends where and when the arc ends; on gentler slopes the
-    transfer is the arc's, to the bit."""
+    the stance takes its load over several ticks, and ends where and when the arc ends; on gentler slopes, or with
+    load sharing off, the transfer is the arc's, to the bit."""
     gait = GaitParameters()
     pitch = math.radians(slope_deg)
     uphill = np.array([math.cos(pitch / 2.0), 0.0, -math.sin(pitch / 2.0), 0.0])  # the body parallel to the slope
@@ -252,13 +256,17 @@ def test_near_the_friction_limit_a_foot_leaves_the_ground_from_rest_and_lands_wh
 
     def walk(lift_ease):
         parameters = ReactiveParameters(uneven_share=100.0, lift_ease=lift_ease)  # scripted loads are even
-        controller = ReactiveGait(robot, gait, frozenset({"posture"}), parameters)
-        _, modes, watch = phases_and_modes()
-        commands = drive(controller, 60, on_the_slope, watch, orientation=uphill)
-        return commands, modes
+        controller = ReactiveGait(robot, gait, frozenset(disabled), parameters)
+        modes, touchdowns = [], []
 
-    (eased, modes), (plain, plain_modes) = walk(ReactiveParameters.lift_ease), walk(0.0)
-    if slope_deg < math.degrees(ReactiveParameters.steep):
+        def watch(c):
+            modes.append(list(c.mode))
+            touchdowns.append([None if t is None else t.arc.touchdown.copy() for t in c.transfers])
+
+        return drive(controller, 60, on_the_slope, watch, orientation=uphill), modes, touchdowns
+
+    (eased, modes, touchdowns), (plain, plain_modes, _) = walk(ReactiveParameters.lift_ease), walk(0.0)
+    if slope_deg < math.degrees(ReactiveParameters.steep) or "load_sharing" in disabled:
         np.testing.assert_array_equal([c.q for c in eased], [c.q for c in plain])
         return
     # the first lift-off after the start (the transfers under way at the first tick started before it)
@@ -272,7 +280,7 @@ def test_near_the_friction_limit_a_foot_leaves_the_ground_from_rest_and_lands_wh
         np.linalg.norm(c[lifted + 2].feet_body[leg] - c[lifted + 1].feet_body[leg]) for c in (eased, plain)
     )
     assert 0.0 < first_eased < 0.25 * first_plain  # from rest
-    np.testing.assert_allclose(eased[landed].feet_body[leg], plain[landed].feet_body[leg], atol=2e-3)
+    np.testing.assert_allclose(eased[landed + 1].feet_body[leg], touchdowns[landed - 1][leg], atol=1e-4)
 
 
 def test_with_searching_off_a_stance_foot_over_a_hole_stays_where_it_was_set_down(robot):

@@ -277,7 +277,7 @@ _PARAMETERS = [
         "°",
         "start heading (on a slope, 0 faces uphill)",
         "physics",
-        lambda s: math.degrees(s.heading),
+        lambda s: round(math.degrees(s.heading), 9),  # the degrees given, not their round trip through radians
         low=-360.0,
         high=360.0,
     ),

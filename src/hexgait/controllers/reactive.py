@@ -87,7 +87,7 @@ from hexgait.kinematics.statics import GRAVITY, estimated_foot_forces, gravity_i
 MAX_RATE = 100.0  # Hz: the fastest control rate the reactive controller runs at
 
 SUPPORT, TRANSFER, SEARCH = "support", "transfer", "search"
-_CLEAR = 0.15  # share of a transfer after which its foot is off the ground: contacts then are obstacles
+_CLEAR = 0.15  # share of a transfer's time after which its foot is off the ground: contacts then are obstacles
 
 
 @dataclass(frozen=True)
@@ -160,10 +160,11 @@ class ReactiveParameters:
     steepest               rad     42°      the tilt from which it is lowered all the way to ``steep_height``
     steep_height           m       0.04     the body's height there (the gait's, if lower): near the friction limit
                                             a lower centre of mass loads the uphill and downhill feet more evenly
-    lift_ease              —       0.2      with load sharing on, the share of a transfer over which its foot starts
-                                            from rest, on even ground tilted ``steepest`` or more (none at ``steep``
-                                            or less, linear in between): uniformly accelerated along its arc, then
-                                            at a constant pace, it arrives when the transfer ends
+    lift_ease              —       0.2      with load sharing on, the share of a transfer (in [0, 1)) over which its
+                                            foot starts from rest, on even ground tilted ``steepest`` or more (none
+                                            at ``steep`` or less, linear in between): its progress along the arc
+                                            uniformly accelerated, then at a constant pace, it arrives when the
+                                            transfer ends
     =====================  ======  =======  ========================================================================
     """
 
@@ -779,9 +780,9 @@ class ReactiveGait(Controller):
         self.mode[leg] = TRANSFER
         arc = self._arc(self.feet[leg], leg, clearance)
         plane = self._stance_plane(senses)
-        steep = 0.0 if plane is None or not self.on("load_sharing") else self._steepness(plane)
+        steepness = 0.0 if plane is None or not self.on("load_sharing") else self._steepness(plane)
         duration = self.gait.transfer_ticks if ticks is None else ticks
-        self.transfers[leg] = _Transfer.begin(arc, duration, self.parameters.lift_ease * steep)
+        self.transfers[leg] = _Transfer.begin(arc, duration, self.parameters.lift_ease * steepness)
 
     def _arc(self, liftoff: np.ndarray, leg: int, clearance: float) -> TransferArc:
         """The transfer arc from ``liftoff`` to the leg's touch-down point: on the nominal ground or, with posture
